@@ -1,0 +1,1 @@
+"""Speed and quality benchmarks behind ``eif bench``."""

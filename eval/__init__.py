@@ -1,0 +1,1 @@
+"""Benchmark loaders, goal conditions and metrics (installed as ``eif_agent.eval``)."""

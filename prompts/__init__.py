@@ -1,0 +1,1 @@
+"""Prompt templates, one text file per role (installed as ``eif_agent.prompts``)."""
