@@ -1,0 +1,121 @@
+"""The mutable state of one episode: objects, containment, the hand, ALFRED's sets.
+
+Kept apart from the environment (poses, rendering, action dispatch) so the
+interaction rules can be read and tested as plain functions over a ``World``.
+Containment is stored once, as each object's ``parent_id``; the reverse
+relation (``receptacleObjectIds``) is derived, so the two can never disagree.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Any
+
+from eif_agent.envs.house.catalog import Catalog, ObjectSpec, default_catalog
+from eif_agent.envs.house.scene import House, SceneObject
+
+INSIDE_FLOOR = 0.05  # metres between an "in" receptacle's bottom and its contents
+
+
+class World:
+    """Objects by id (in a stable order), instance ids, held object, composite-effect sets."""
+
+    def __init__(self, house: House, catalog: Catalog | None = None) -> None:
+        self.house = house
+        self.catalog = catalog or default_catalog()
+        self.objects: dict[str, SceneObject] = {o.object_id: replace(o) for o in house.objects}
+        self.instance_ids: dict[str, int] = {oid: i + 1 for i, oid in enumerate(self.objects)}
+        self.held: str | None = None
+        # ALFRED's wrapper tracks these itself rather than reading Unity state.
+        self.cleaned: set[str] = set()
+        self.heated: set[str] = set()
+        self.cooled: set[str] = set()
+        self.version = 0  # bumped on every change that affects geometry or metadata
+        self._children: dict[str, list[str]] | None = None
+
+    # ------------------------------------------------------------------ queries
+    def spec(self, obj: SceneObject | str) -> ObjectSpec:
+        otype = obj.object_type if isinstance(obj, SceneObject) else self.objects[obj].object_type
+        return self.catalog.get(otype)
+
+    def children(self, object_id: str) -> list[str]:
+        if self._children is None:
+            index: dict[str, list[str]] = {}
+            for obj in self.objects.values():
+                if obj.parent_id is not None and not obj.removed:
+                    index.setdefault(obj.parent_id, []).append(obj.object_id)
+            self._children = index
+        return self._children.get(object_id, [])
+
+    def descendants(self, object_id: str) -> list[str]:
+        out: list[str] = []
+        stack = list(self.children(object_id))
+        while stack:
+            oid = stack.pop()
+            out.append(oid)
+            stack.extend(self.children(oid))
+        return out
+
+    def is_hidden(self, obj: SceneObject) -> bool:
+        """Not drawn: held, replaced by slices, or inside a closed openable receptacle."""
+        if obj.is_picked_up or obj.removed:
+            return True
+        parent_id = obj.parent_id
+        while parent_id is not None:
+            parent = self.objects[parent_id]
+            if parent.is_picked_up:
+                return True
+            pspec = self.catalog.get(parent.object_type)
+            if pspec.openable and pspec.contain == "in" and not parent.is_open:
+                return True
+            parent_id = parent.parent_id
+        return False
+
+    def in_hand_or_carried(self, object_id: str) -> bool:
+        oid: str | None = object_id
+        while oid is not None:
+            if self.objects[oid].is_picked_up:
+                return True
+            oid = self.objects[oid].parent_id
+        return False
+
+    def rest_height(self, receptacle: SceneObject) -> float:
+        spec = self.catalog.get(receptacle.object_type)
+        if spec.contain == "in":
+            return receptacle.y + min(INSIDE_FLOOR, 0.2 * receptacle.size_y)
+        return receptacle.top
+
+    # ---------------------------------------------------------------- mutation
+    def touch(self) -> None:
+        self.version += 1
+        self._children = None
+
+    def move_subtree(self, object_id: str, dx: float, dy: float, dz: float) -> None:
+        for oid in [object_id, *self.descendants(object_id)]:
+            o = self.objects[oid]
+            o.x, o.y, o.z = round(o.x + dx, 4), round(o.y + dy, 4), round(o.z + dz, 4)
+
+    def add_object(self, obj: SceneObject) -> None:
+        self.objects[obj.object_id] = obj
+        self.instance_ids[obj.object_id] = max(self.instance_ids.values(), default=0) + 1
+        self.touch()
+
+    # ------------------------------------------------------------- (de)serialise
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "objects": [o.to_dict() for o in self.objects.values()],
+            "instance_ids": dict(self.instance_ids),
+            "held": self.held,
+            "cleaned": sorted(self.cleaned),
+            "heated": sorted(self.heated),
+            "cooled": sorted(self.cooled),
+        }
+
+    def load_dict(self, data: dict[str, Any]) -> None:
+        self.objects = {o["object_id"]: SceneObject.from_dict(o) for o in data["objects"]}
+        self.instance_ids = {str(k): int(v) for k, v in data["instance_ids"].items()}
+        self.held = data["held"]
+        self.cleaned = set(data["cleaned"])
+        self.heated = set(data["heated"])
+        self.cooled = set(data["cooled"])
+        self.touch()
