@@ -256,6 +256,8 @@ class HouseEnv:
         obj = world.objects.get(oid)
         if obj is None or obj.removed:
             return f"Object ID appears to be invalid: {oid!r}"
+        if action == "PutObject" and world.held is None:
+            return "Nothing is in the agent's hand to put down"
         if world.in_hand_or_carried(oid) and action != "SliceObject":
             return f"{oid} is in the agent's hand"
         reach_error = self._reach_error(oid)

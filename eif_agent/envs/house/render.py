@@ -268,6 +268,16 @@ def _render_kernel(  # type: ignore[no-untyped-def]
                 rgb[r, q, 0] = 20
                 rgb[r, q, 1] = 20
                 rgb[r, q, 2] = 28
+    # outline silhouettes (instance or depth discontinuities) so a person reads the shapes
+    for r in range(height - 1):
+        for q in range(width - 1):
+            d0 = depth[r, q]
+            edge = inst[r, q] != inst[r + 1, q] or inst[r, q] != inst[r, q + 1]
+            if not edge:
+                edge = abs(d0 - depth[r + 1, q]) > 0.08 * d0 or abs(d0 - depth[r, q + 1]) > 0.08 * d0
+            if edge:
+                for ch in range(3):
+                    rgb[r, q, ch] = np.uint8(rgb[r, q, ch] * 0.62)
 
 
 @dataclass

@@ -1,0 +1,54 @@
+"""Ground-truth helpers for oracle ablations, scripted demos and tests.
+
+Everything here reads the simulator's ground truth, so the agent must never
+call it; the evaluator, the "ground-truth exploration" ablation and the
+scripted demo may.
+"""
+
+from __future__ import annotations
+
+import math
+
+from eif_agent.envs.base import Observation, Pose
+from eif_agent.envs.house.env import HouseEnv
+
+HORIZONS = (30.0, 0.0, 60.0, -30.0)
+
+
+def yaw_towards(x: float, z: float, tx: float, tz: float) -> float:
+    """The grid yaw (0/90/180/270) closest to the direction from (x, z) to (tx, tz)."""
+    angle = math.degrees(math.atan2(tx - x, tz - z)) % 360.0
+    return float(int(round(angle / 90.0)) % 4 * 90)
+
+
+def find_interaction_pose(env: HouseEnv, object_id: str, max_candidates: int = 40) -> Pose | None:
+    """A reachable pose from which ``object_id`` is visible and within reach, or None.
+
+    Tries reachable positions nearest the object first, facing it, at the
+    usual horizons; restores the agent's pose afterwards. Costs one render
+    per candidate, which is cheap in this simulator.
+    """
+    obj = env.world.objects[object_id]
+    saved = env.pose
+    candidates = sorted(env.house.reachable, key=lambda p: obj.distance_xz(*p))
+    candidates = [p for p in candidates if obj.distance_xz(*p) <= env.visibility_distance][:max_candidates]
+    try:
+        for x, z in candidates:
+            yaw = yaw_towards(x, z, obj.x, obj.z)
+            for horizon in HORIZONS:
+                env.pose = Pose(x, z, yaw, horizon)
+                env._render()
+                if object_id in env._present.values():
+                    return env.pose
+        return None
+    finally:
+        env.pose = saved
+        env._render()
+
+
+def go_to_object(env: HouseEnv, object_id: str) -> Observation | None:
+    """Teleport to an interaction pose for ``object_id`` (oracle navigation)."""
+    pose = find_interaction_pose(env, object_id)
+    if pose is None:
+        return None
+    return env.step("Teleport", position={"x": pose.x, "y": 0.9, "z": pose.z}, rotation=pose.yaw, horizon=pose.horizon)
