@@ -52,3 +52,55 @@ def go_to_object(env: HouseEnv, object_id: str) -> Observation | None:
     if pose is None:
         return None
     return env.step("Teleport", position={"x": pose.x, "y": 0.9, "z": pose.z}, rotation=pose.yaw, horizon=pose.horizon)
+
+
+_STEPS = {0.0: (0.0, 0.25), 90.0: (0.25, 0.0), 180.0: (0.0, -0.25), 270.0: (-0.25, 0.0)}
+
+
+def grid_path(env: HouseEnv, goal: tuple[float, float]) -> list[tuple[float, float]]:
+    """Shortest 4-connected path over the reachable grid from the agent to ``goal`` (BFS)."""
+    from collections import deque
+
+    reachable = {(round(x, 2), round(z, 2)) for x, z in env.house.reachable}
+    start = (round(env.pose.x, 2), round(env.pose.z, 2))
+    goal = (round(goal[0], 2), round(goal[1], 2))
+    prev: dict[tuple[float, float], tuple[float, float] | None] = {start: None}
+    queue = deque([start])
+    while queue:
+        cur = queue.popleft()
+        if cur == goal:
+            break
+        for dx, dz in _STEPS.values():
+            nxt = (round(cur[0] + dx, 2), round(cur[1] + dz, 2))
+            if nxt in reachable and nxt not in prev:
+                prev[nxt] = cur
+                queue.append(nxt)
+    if goal not in prev:
+        return []
+    path = [goal]
+    while prev[path[-1]] is not None:
+        path.append(prev[path[-1]])  # type: ignore[arg-type]
+    return path[::-1]
+
+
+def path_actions(path: list[tuple[float, float]], yaw: float, final_yaw: float | None = None) -> list[str]:
+    """MoveAhead/RotateLeft/RotateRight actions that walk ``path`` starting at ``yaw``."""
+    actions: list[str] = []
+
+    def turn(cur: float, want: float) -> float:
+        diff = (want - cur) % 360.0
+        if diff == 90.0:
+            actions.append("RotateRight")
+        elif diff == 270.0:
+            actions.append("RotateLeft")
+        elif diff == 180.0:
+            actions.extend(["RotateRight", "RotateRight"])
+        return want
+
+    for (x0, z0), (x1, z1) in zip(path, path[1:], strict=False):
+        want = yaw_towards(x0, z0, x1, z1)
+        yaw = turn(yaw, want)
+        actions.append("MoveAhead")
+    if final_yaw is not None:
+        turn(yaw, final_yaw)
+    return actions
