@@ -23,7 +23,9 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import itertools
 import json
+import math
 import os
 import statistics
 import sys
@@ -139,7 +141,9 @@ ALFRED_LISTS["Desk"] = T - (FOOD | UTEN | {
     "Pot", "SaltShaker", "SoapBar",
 })  # fmt: skip
 ALFRED_LISTS["Dresser"] = ALFRED_LISTS["Desk"] - {"SoapBottle"}
-ALFRED_LISTS["Shelf"] = T - (FOOD | UTEN | {"BaseballBat", "BasketBall", "Laptop", "Pan", "TennisRacket"})
+ALFRED_LISTS["Shelf"] = T - (
+    FOOD | UTEN | {"BaseballBat", "BasketBall", "Laptop", "Pan", "TennisRacket"}
+)
 assert len(ALFRED_LISTS) == 36, len(ALFRED_LISTS)
 
 # ---------------------------------------------------------------------------
@@ -323,6 +327,8 @@ ALIASES: dict[str, tuple[str, ...]] = {
     "Window": ("window",),
 }
 
+# Map renderings must tell types apart: no two colours closer than this (RGB distance).
+MIN_COLOR_DISTANCE = 20.0
 # One distinct RGB per type: food reds/greens/yellows, wood browns for
 # furniture, white-ish appliances, metallic greys for utensils, fabric colours
 # for soft furniture, blue-grey glass, dark screens.
@@ -433,7 +439,7 @@ def db_summary(assets: list[dict[str, Any]]) -> tuple[tuple[float, float, float]
 
     Majority is over the assets that carry properties (Doorframe's carry none).
     """
-    size = tuple(round(statistics.median(a["boundingBox"][k] for a in assets), 3) for k in "xyz")
+    x, y, z = (round(statistics.median(a["boundingBox"][k] for a in assets), 3) for k in "xyz")
     with_props = [a for a in assets if "primaryProperty" in a]
     flags = dict.fromkeys(FLAG_FIELDS, False)
     if with_props:
@@ -444,7 +450,7 @@ def db_summary(assets: list[dict[str, Any]]) -> tuple[tuple[float, float, float]
         secondary = Counter(p for a in with_props for p in set(a.get("secondaryProperties", ())))
         for prop, fld in DB_PROPERTIES.items():
             flags[fld] = 2 * secondary[prop] > len(with_props)
-    return size, flags  # type: ignore[return-value]
+    return (x, y, z), flags
 
 
 def build_receives(names: Iterable[str]) -> dict[str, set[str]]:
@@ -452,6 +458,7 @@ def build_receives(names: Iterable[str]) -> dict[str, set[str]]:
     rel: dict[str, set[str]] = {}
 
     def add(receptacle: str, objects: Iterable[str]) -> None:
+        """Merge into the relation, mapping ALFRED spellings to catalog names."""
         rel.setdefault(receptacle, set()).update(canon(o) for o in objects)
 
     for rec, objs in ALFRED_LISTS.items():
@@ -504,7 +511,9 @@ def build_types(db: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
             flags["cookable"] = name in COOKABLE_SLICES
         recv = receives.get(name, set())
         if flags["receptacle"] != bool(recv):
-            raise SystemExit(f"{name}: receptacle={flags['receptacle']} but receives={sorted(recv)}")
+            raise SystemExit(
+                f"{name}: receptacle={flags['receptacle']} but receives={sorted(recv)}"
+            )
 
         if name in PARTS:
             kind, mount, height = "part", "part", 0.0
@@ -539,10 +548,9 @@ def build_types(db: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
 
 def _check(entries: list[dict[str, Any]]) -> None:
     """Fail the build on clashes that would make lookups ambiguous."""
-    colors = Counter(tuple(e["color"]) for e in entries)
-    dup = [c for c, n in colors.items() if n > 1]
-    if dup:
-        raise SystemExit(f"duplicate colours: {dup}")
+    for a, b in itertools.combinations(entries, 2):
+        if math.dist(a["color"], b["color"]) < MIN_COLOR_DISTANCE:
+            raise SystemExit(f"colours of {a['name']} and {b['name']} are too close to tell apart")
     seen: dict[str, str] = {e["name"].lower(): e["name"] for e in entries}
     for e in entries:
         for alias in e["aliases"]:
@@ -565,6 +573,7 @@ def render(source: str, entries: list[dict[str, Any]]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Read the DB, build, write; exit code 2 when the DB is missing (nothing is written)."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument(
         "--asset-db",

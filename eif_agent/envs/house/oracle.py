@@ -7,6 +7,7 @@ scripted demo may.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 from eif_agent.envs.base import Observation, Pose
@@ -97,7 +98,7 @@ def path_actions(path: list[tuple[float, float]], yaw: float, final_yaw: float |
             actions.extend(["RotateRight", "RotateRight"])
         return want
 
-    for (x0, z0), (x1, z1) in zip(path, path[1:], strict=False):
+    for (x0, z0), (x1, z1) in itertools.pairwise(path):
         want = yaw_towards(x0, z0, x1, z1)
         yaw = turn(yaw, want)
         actions.append("MoveAhead")

@@ -14,13 +14,13 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.patches import FancyArrow, Rectangle  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import FancyArrow, Rectangle
 
-from eif_agent.envs.base import Pose  # noqa: E402
-from eif_agent.envs.house.geometry import DEFAULT_FLOOR, FLOOR_COLORS, WALL_COLOR  # noqa: E402
-from eif_agent.envs.house.world import World  # noqa: E402
+from eif_agent.envs.base import Pose
+from eif_agent.envs.house.geometry import DEFAULT_FLOOR, FLOOR_COLORS, WALL_COLOR
+from eif_agent.envs.house.world import World
 
 
 def _rgb(c: Sequence[float]) -> tuple[float, float, float]:
