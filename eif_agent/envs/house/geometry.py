@@ -96,11 +96,12 @@ def build_scene_arrays(world: World) -> SceneArrays:
 
     bx0, bz0, bx1, bz1 = house.bounds
     margin = 1.0
-    add((bx0 - margin, -0.05, bz0 - margin, bx1 + margin, 0.0, bz1 + margin), 0, DEFAULT_FLOOR, PATTERN_FLOOR)
-    for room in house.rooms:
-        # room floors sit a hair above the house floor so they win the depth test
-        color = FLOOR_COLORS.get(room.room_type, DEFAULT_FLOOR)
-        add((room.x0, -0.05, room.z0, room.x1, 0.0005, room.z1), 0, color, PATTERN_FLOOR)
+    if house.rooms:
+        for room in house.rooms:
+            color = FLOOR_COLORS.get(room.room_type, DEFAULT_FLOOR)
+            add((room.x0, -0.05, room.z0, room.x1, 0.0, room.z1), 0, color, PATTERN_FLOOR)
+    else:
+        add((bx0 - margin, -0.05, bz0 - margin, bx1 + margin, 0.0, bz1 + margin), 0, DEFAULT_FLOOR, PATTERN_FLOOR)
     add((bx0 - margin, WALL_HEIGHT, bz0 - margin, bx1 + margin, WALL_HEIGHT + 0.05, bz1 + margin), 0, CEILING_COLOR)
     for w in house.walls:
         add((w.x0, w.y0, w.z0, w.x1, w.y1, w.z1), 0, WALL_COLOR)

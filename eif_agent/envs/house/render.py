@@ -71,7 +71,7 @@ def _to_cam(px, py, pz, cam, cy_, sy_, cp_, sp_):  # type: ignore[no-untyped-def
 @nb.njit(cache=True)
 def _render_kernel(  # type: ignore[no-untyped-def]
     boxes, ids, colors, patterns, face_shade, cam, yaw, pitch, width, height, f, cx, cy,
-    depth, inst, rgb,
+    depth, inst, rgb, prim, order,
 ):
     cy_ = math.cos(yaw)
     sy_ = math.sin(yaw)
@@ -92,8 +92,8 @@ def _render_kernel(  # type: ignore[no-untyped-def]
     cornz = np.empty(8, np.float64)
     tx = (width * 0.5) / f
     ty = (height * 0.5) / f
-    shade_color = np.empty(3, np.float64)
-    for b in range(boxes.shape[0]):
+    for bi in range(order.shape[0]):
+        b = order[bi]
         x0 = boxes[b, 0]
         y0 = boxes[b, 1]
         z0 = boxes[b, 2]
@@ -215,11 +215,8 @@ def _render_kernel(  # type: ignore[no-untyped-def]
                     vmax = sv[i]
             r0 = max(int(math.ceil(vmin - 0.5)), 0)
             r1 = min(int(math.ceil(vmax - 0.5)), height)
-            shade = face_shade[face]
-            for ch in range(3):
-                shade_color[ch] = colors[b, ch] * shade
-            pattern = patterns[b]
             oid = ids[b]
+            pid = b * 6 + face
             for r in range(r0, r1):
                 vc = r + 0.5
                 ul = 1e18
@@ -239,35 +236,42 @@ def _render_kernel(  # type: ignore[no-untyped-def]
                     continue
                 q0 = max(int(math.ceil(ul - 0.5)), 0)
                 q1 = min(int(math.ceil(ur - 0.5)), width)
+                base = ib * vc + ic
                 for q in range(q0, q1):
-                    inv = ia * (q + 0.5) + ib * vc + ic
+                    inv = ia * (q + 0.5) + base
                     if inv <= 0.0:
                         continue
                     z = 1.0 / inv
                     if z < depth[r, q]:
                         depth[r, q] = z
                         inst[r, q] = oid
-                        fog = 0.72 + 0.28 * math.exp(-z / 5.0)
-                        mod = 1.0
-                        if pattern == PATTERN_FLOOR and face == 3:
-                            # world point of this pixel, for a checker of 0.5 m tiles
-                            xc = z * (q + 0.5 - cx) / f
-                            yc = -z * (vc - cy) / f
-                            zf = z * cp_ + yc * sp_
-                            wx = cam[0] + xc * cy_ + zf * sy_
-                            wz = cam[2] - xc * sy_ + zf * cy_
-                            if (int(math.floor(wx * 2.0)) + int(math.floor(wz * 2.0))) % 2 == 0:
-                                mod = 0.93
-                        for ch in range(3):
-                            val = shade_color[ch] * fog * mod
-                            rgb[r, q, ch] = 255 if val > 255.0 else np.uint8(val)
+                        prim[r, q] = pid
+    # --- deferred shading: each pixel is coloured once, whatever the overdraw
     for r in range(height):
+        vc = r + 0.5
         for q in range(width):
-            if depth[r, q] == np.inf:
+            z = depth[r, q]
+            if z == np.inf:
                 depth[r, q] = FAR_DEPTH
                 rgb[r, q, 0] = 20
                 rgb[r, q, 1] = 20
                 rgb[r, q, 2] = 28
+                continue
+            b = prim[r, q] // 6
+            face = prim[r, q] - b * 6
+            k = face_shade[face] * (0.72 + 0.28 / (1.0 + 0.22 * z))
+            if patterns[b] == PATTERN_FLOOR and face == 3:
+                # world point of this pixel, for a checker of 0.5 m tiles
+                xc = z * (q + 0.5 - cx) / f
+                yc = -z * (vc - cy) / f
+                zf = z * cp_ + yc * sp_
+                wx = cam[0] + xc * cy_ + zf * sy_
+                wz = cam[2] - xc * sy_ + zf * cy_
+                if (int(math.floor(wx * 2.0)) + int(math.floor(wz * 2.0))) % 2 == 0:
+                    k *= 0.93
+            for ch in range(3):
+                val = colors[b, ch] * k
+                rgb[r, q, ch] = 255 if val > 255.0 else np.uint8(val)
     # outline silhouettes (instance or depth discontinuities) so a person reads the shapes
     for r in range(height - 1):
         for q in range(width - 1):
@@ -278,6 +282,14 @@ def _render_kernel(  # type: ignore[no-untyped-def]
             if edge:
                 for ch in range(3):
                     rgb[r, q, ch] = np.uint8(rgb[r, q, ch] * 0.62)
+
+
+def _front_to_back(boxes: np.ndarray, cam: np.ndarray) -> np.ndarray:
+    """Box order nearest first, so the depth test rejects most hidden pixels early."""
+    lo = boxes[:, :3]
+    hi = boxes[:, 3:]
+    nearest = np.clip(cam.astype(np.float32), lo, hi)
+    return np.argsort(((nearest - cam.astype(np.float32)) ** 2).sum(axis=1), kind="stable").astype(np.int64)
 
 
 @dataclass
@@ -305,11 +317,12 @@ class BoxRenderer:
         depth = np.empty((self.height, self.width), np.float32)
         inst = np.empty((self.height, self.width), np.int32)
         rgb = np.zeros((self.height, self.width, 3), np.uint8)
+        prim = np.empty((self.height, self.width), np.int32)
         cam = np.array([x, cam_y, z], np.float64)
         _render_kernel(
             scene.boxes, scene.ids, scene.colors, scene.patterns, _FACE_SHADE, cam,
             math.radians(yaw_deg), math.radians(horizon_deg), self.width, self.height,
-            self.f, self.cx, self.cy, depth, inst, rgb,
+            self.f, self.cx, self.cy, depth, inst, rgb, prim, _front_to_back(scene.boxes, cam),
         )
         return Frame(rgb=rgb, depth=depth, instance=inst)
 

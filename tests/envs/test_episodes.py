@@ -1,0 +1,258 @@
+"""Episode parsing and house rebuild, on a tiny hand-made record and on the real benchmark.
+
+The real-data tests read the shared episode files where ``benchmark_dir()`` finds them
+(``EIF_BENCHMARK_DIR`` or a ``shared/benchmark`` above the checkout) and skip, saying why,
+when they are absent; nothing from those files is copied into the repository.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import statistics
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from eif_agent.envs.house.catalog import default_catalog
+from eif_agent.envs.house.episodes import (
+    EifEpisode,
+    benchmark_dir,
+    episode_ref,
+    load_eif_episode,
+    load_episodes,
+    parse_episode,
+)
+from eif_agent.envs.house.navgrid import AGENT_RADIUS, BLOCKING_MAX_BOTTOM
+from eif_agent.envs.house.rebuild import FREE_HALF, IN_OFFSET
+from eif_agent.envs.house.scene import WALL_HEIGHT, House, SceneObject
+from eif_agent.errors import InvalidArgumentError, MalformedEpisodeError, MissingDataError
+
+FILES = ("short_dev", "hard_dev")
+
+
+def tiny_record() -> dict[str, Any]:
+    """A 2.5 m room: a fridge with an egg in it, a table with an apple, a sink."""
+    cells = [(x * 0.25, z * 0.25) for z in range(4, 11) for x in range(4, 11)]
+    cells.sort(key=lambda p: (abs(p[0] - 1.75) + abs(p[1] - 1.75), p))
+    objects = "[Fridge: (0.3, 1.75, 0.7, 0.8), Egg: (0.3, 1.7, 0.05, 0.05), DiningTable: (1.75, 3.1, 1.2, 0.6), " \
+        "Apple: (1.6, 3.1, 0.1, 0.1), Sink: (3.2, 1.0, 0.6, 0.5), door: (1.75, 0.0, 1.0, 0.1)]"
+    return {
+        "instruction": "Put the Egg on the DiningTable.",
+        "task_type": "pick_and_place_simple",
+        "pddl_params": {"object_target": "Egg", "parent_target": "DiningTable", "mrecep_target": "",
+                        "toggle_target": "", "object_sliced": False},
+        "output": [
+            {"action": "GotoLocation", "arg": "Egg", "planning": "Step 1.", "nav_position": "(1.0, 1.75)",
+             "object_position": "(0.3, 1.7, 0.05, 0.05)"},
+            {"action": "End", "arg": " ", "planning": "Step 2.", "nav_position": " ", "object_position": " "},
+        ],
+        "input": objects,
+        "positions_set": str(cells),
+        "house_id": 7,
+        "thought": "",
+        "object_name_list": ["Egg"],
+    }
+
+
+def test_tiny_record_parses_and_rebuilds() -> None:
+    ep = parse_episode(tiny_record(), index=3, split="tiny")
+    assert ep.plan[0].nav_position == (1.0, 1.75) and ep.plan[1].nav_position is None
+    assert [o.name for o in ep.objects][-1] == "door" and ep.objects[0].size_z == 0.8
+    house = load_eif_episode(tiny_record())
+    by_type = {o.object_type: o for o in house.objects}
+    assert {"Fridge", "Egg", "DiningTable", "Apple", "Sink", "SinkBasin", "Doorway"} <= set(by_type)
+    assert by_type["Egg"].parent_id == by_type["Fridge"].object_id
+    assert by_type["Egg"].y == pytest.approx(by_type["Fridge"].y + IN_OFFSET)
+    assert by_type["Apple"].parent_id == by_type["DiningTable"].object_id
+    assert by_type["Apple"].y == pytest.approx(by_type["DiningTable"].top)
+    basin = by_type["SinkBasin"]
+    assert basin.object_id == f"{by_type['Sink'].object_id}|SinkBasin" and basin.parent_id == by_type["Sink"].object_id
+    assert basin.y == pytest.approx(by_type["Sink"].top - 0.03)
+    assert house.reachable == ep.reachable and (house.start.x, house.start.z) == ep.reachable[0]
+    assert house.house_id == "eif--0-house7" and house.source["kind"] == "eif_episode"
+
+
+@pytest.mark.parametrize(
+    ("mutate", "where"),
+    [
+        (lambda r: r.pop("positions_set"), "episode[0].positions_set: missing"),
+        (lambda r: r.update(positions_set="[(1.0, 2.0), (oops)]"), "episode[0].positions_set"),
+        (lambda r: r.update(positions_set="[(1.0, 2.0, 3.0)]"), "episode[0].positions_set[0]"),
+        (lambda r: r["output"][0].update(nav_position="(1.0; 2.0)"), "episode[0].output[0].nav_position"),
+        (lambda r: r["output"][0].update(object_position="(1, 2)"), "episode[0].output[0].object_position"),
+        (lambda r: r.update(input="[Fridge: (0.3, 1.75, 0.7)]"), "episode[0].input[0] (Fridge)"),
+        (lambda r: r.update(input="[Fridge (0.3, 1.75, 0.7, 0.8)]"), "episode[0].input"),
+        (lambda r: r.update(house_id="7"), "episode[0].house_id"),
+        (lambda r: r["pddl_params"].update(object_sliced="no"), "episode[0].pddl_params.object_sliced"),
+    ],
+)
+def test_malformed_record_names_the_field(mutate: Any, where: str) -> None:
+    record = tiny_record()
+    mutate(record)
+    with pytest.raises(MalformedEpisodeError, match=re.escape(where)):
+        parse_episode(record)
+
+
+def test_malformed_files_name_the_file(tmp_path: Path) -> None:
+    truncated = tmp_path / "truncated.json"
+    truncated.write_text(json.dumps([tiny_record()])[:-40])
+    not_list = tmp_path / "not_list.json"
+    not_list.write_text(json.dumps({"episodes": []}))
+    bad_record = tmp_path / "bad_record.json"
+    bad_record.write_text(json.dumps([tiny_record(), {**tiny_record(), "positions_set": "nope"}]))
+    for path, what in ((truncated, "not valid JSON"), (not_list, "expected a JSON list"), (bad_record, "episode[1].positions_set")):
+        with pytest.raises(MalformedEpisodeError) as info:
+            load_episodes(path)
+        assert str(path) in str(info.value) and what in str(info.value)
+    good = tmp_path / "good.json"
+    good.write_text(json.dumps([tiny_record()]))
+    assert load_episodes(good)[0].split == "good"
+    assert episode_ref(f"{good}:0").load().index == 0
+    with pytest.raises(InvalidArgumentError):
+        episode_ref(f"{good}:5").load()
+
+
+def test_benchmark_dir_and_refs_fail_clearly(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    with pytest.raises(MissingDataError, match="EIF_BENCHMARK_DIR"):
+        benchmark_dir(tmp_path / "nowhere")
+    monkeypatch.setenv("EIF_BENCHMARK_DIR", str(tmp_path / "nowhere"))
+    with pytest.raises(MissingDataError, match="--benchmark-dir"):
+        benchmark_dir()
+    monkeypatch.setenv("EIF_BENCHMARK_DIR", str(tmp_path))
+    assert benchmark_dir() == tmp_path.resolve()
+    for spec in ("short_dev", "short_dev:x", ":3"):
+        with pytest.raises(InvalidArgumentError):
+            episode_ref(spec)
+    with pytest.raises(MissingDataError):
+        episode_ref("short_dev:0")  # tmp_path has no eif_unknown/
+
+
+# ---------------------------------------------------------------- the real benchmark files
+
+
+@pytest.fixture(scope="module")
+def bench() -> Path:
+    try:
+        root = benchmark_dir()
+    except MissingDataError as exc:
+        pytest.skip(f"benchmark episodes not found, real-data tests skipped: {exc.message}")
+    if not all((root / "eif_unknown" / f"{name}.json").is_file() for name in FILES):
+        pytest.skip(f"benchmark folder {root} lacks eif_unknown/{{{','.join(FILES)}}}.json")
+    return root
+
+
+@pytest.fixture(scope="module")
+def rebuilt(bench: Path) -> list[tuple[EifEpisode, House, float]]:
+    out = []
+    for name in FILES:
+        for ep in load_episodes(bench / "eif_unknown" / f"{name}.json"):
+            start = time.perf_counter()
+            house = load_eif_episode(ep)
+            out.append((ep, house, time.perf_counter() - start))
+    return out
+
+
+def test_every_episode_loads(rebuilt: list[tuple[EifEpisode, House, float]]) -> None:
+    assert {ep.split for ep, _, _ in rebuilt} == set(FILES)
+    for ep, house, _ in rebuilt:
+        assert house.reachable == ep.reachable, house.house_id  # all of them, in BFS order
+        assert (house.start.x, house.start.z) == ep.reachable[0] and house.start.yaw in (0, 90, 180, 270)
+        assert house.start.horizon == 30.0 and house.rooms == []
+        assert house.house_id == f"eif-{ep.split}-{ep.index}-house{ep.house_id}"
+        ids = [o.object_id for o in house.objects]
+        assert len(ids) == len(set(ids))
+        assert len(house.walls) < 400, (house.house_id, len(house.walls))
+    # generous bound so a busy machine does not flake; the measured median is ~10 ms
+    assert statistics.median(t for _, _, t in rebuilt) < 0.25
+
+
+def _min_dist(boxes: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Distance from every point to its nearest box (boxes: N x 4 as x0, z0, x1, z1)."""
+    dx = np.maximum(np.maximum(boxes[None, :, 0] - pts[:, None, 0], 0), pts[:, None, 0] - boxes[None, :, 2])
+    dz = np.maximum(np.maximum(boxes[None, :, 1] - pts[:, None, 1], 0), pts[:, None, 1] - boxes[None, :, 3])
+    return np.sqrt(dx * dx + dz * dz).min(axis=1)
+
+
+def test_free_floor_is_free(rebuilt: list[tuple[EifEpisode, House, float]]) -> None:
+    catalog = default_catalog()
+    for _, house, _ in rebuilt:
+        pts = np.asarray(house.reachable)
+        standing = [o for o in house.objects if o.parent_id is None and catalog.get(o.object_type).mount != "wall"]
+        assert all(o.y == 0.0 for o in standing)
+        blocking = np.array([o.footprint() for o in standing if o.y < BLOCKING_MAX_BOTTOM]).reshape(-1, 4)
+        if len(blocking):
+            assert _min_dist(blocking, pts).min() >= AGENT_RADIUS - 1e-6, house.house_id
+        full = np.array([(w.x0, w.z0, w.x1, w.z1) for w in house.walls if w.y1 == WALL_HEIGHT])
+        low = np.array([(w.x0, w.z0, w.x1, w.z1) for w in house.walls if w.y1 < WALL_HEIGHT]).reshape(-1, 4)
+        assert _min_dist(full, pts).min() >= FREE_HALF - 1e-6, house.house_id
+        if len(low):
+            assert _min_dist(low, pts).min() >= AGENT_RADIUS - 1e-6, house.house_id
+
+
+def test_plans_match_the_house(rebuilt: list[tuple[EifEpisode, House, float]]) -> None:
+    catalog = default_catalog()
+    for ep, house, _ in rebuilt:
+        reachable = set(house.reachable)
+        listed = {tuple(v[1:]): catalog.canonical(v[0]) for v in house.source["listed"].values()}
+        for k, step in enumerate(ep.plan):
+            if step.action == "GotoLocation" and step.nav_position is not None:
+                assert step.nav_position in reachable, (house.house_id, k)
+            if step.object_position is not None:  # steps without one name objects the list lacks
+                assert listed.get(step.object_position) == catalog.canonical(step.arg), (house.house_id, k)
+
+
+def _ancestors(obj: SceneObject, by_id: dict[str, SceneObject]) -> list[SceneObject]:
+    chain = []
+    while obj.parent_id is not None:
+        obj = by_id[obj.parent_id]
+        assert obj not in chain, "parent cycle"
+        chain.append(obj)
+    return chain
+
+
+def test_parents_are_consistent(rebuilt: list[tuple[EifEpisode, House, float]]) -> None:
+    catalog = default_catalog()
+    fridge_cases = 0
+    for _, house, _ in rebuilt:
+        by_id = {o.object_id: o for o in house.objects}
+        for o in house.objects:
+            assert not o.is_open and not o.is_toggled, o.object_id  # closed, off
+            if o.parent_id is None:
+                continue
+            parent = by_id[o.parent_id]
+            _ancestors(o, by_id)
+            if o.object_type == "SinkBasin":
+                assert o.object_id == f"{parent.object_id}|SinkBasin" and parent.object_type == "Sink"
+            elif catalog.get(parent.object_type).contain == "in" and catalog.get(parent.object_type).accepts(o.object_type):
+                assert o.y == pytest.approx(parent.y + IN_OFFSET, abs=1e-3)
+            else:
+                assert o.y == pytest.approx(parent.top, abs=1e-3)
+        sinks = [o for o in house.objects if o.object_type == "Sink"]
+        assert sum(o.object_type == "SinkBasin" for o in house.objects) == len(sinks)
+        fridge = next((o for o in house.objects if o.object_type == "Fridge"), None)
+        if fridge is None:
+            continue
+        _, fx, fz, fsx, fsz = house.source["listed"][fridge.object_id]
+        for o in house.objects:
+            _, x, z, sx, sz = house.source["listed"][o.object_id]
+            inside = abs(x - fx) <= fsx / 2 and abs(z - fz) <= fsz / 2 and sx * sz < fsx * fsz
+            if inside and o.object_type in ("Egg", "Apple", "Tomato", "Potato", "Lettuce", "Bread"):
+                assert fridge in _ancestors(o, by_id), (house.house_id, o.object_id)
+                fridge_cases += 1
+    assert fridge_cases > 0, "no food found inside a fridge footprint: the containment rule went untested"
+
+
+def test_rebuild_is_deterministic(bench: Path) -> None:
+    for name in FILES:
+        path = bench / "eif_unknown" / f"{name}.json"
+        raw = json.loads(path.read_text())
+        for ep in load_episodes(path)[:4]:
+            first = load_eif_episode(ep).to_dict()
+            again = load_eif_episode(parse_episode(raw[ep.index], ep.index, name)).to_dict()
+            assert first == again
+            assert House.from_dict(json.loads(json.dumps(first))).to_dict() == first
+    assert episode_ref("short_dev:2", bench).load().index == 2
