@@ -18,7 +18,7 @@ def _house_from_args(args: argparse.Namespace) -> Any:
     if getattr(args, "episode", None):
         from eif_agent.envs.house.episodes import episode_ref, load_eif_episode
 
-        episode = episode_ref(args.episode, benchmark=getattr(args, "benchmark_dir", None))
+        episode = episode_ref(args.episode, root=getattr(args, "benchmark_dir", None)).load()
         print(f"episode {args.episode}: {episode.instruction!r} ({episode.task_type})")
         return load_eif_episode(episode)
     from eif_agent.envs.house.procedural import generate_house
@@ -67,7 +67,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     try:
         from eif_agent.envs.house.episodes import episode_ref, load_eif_episode
 
-        episode_house = load_eif_episode(episode_ref("short_dev:0", benchmark=args.benchmark_dir))
+        episode_house = load_eif_episode(episode_ref("short_dev:0", root=args.benchmark_dir).load())
     except Exception as exc:  # the benchmark folder is optional for this bench
         print(f"(episode house skipped: {exc})")
     results = run_sim_bench(quick=args.quick, episode_house=episode_house)
