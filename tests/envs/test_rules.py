@@ -318,3 +318,56 @@ def test_determinism_byte_for_byte(kitchen) -> None:
 def test_start_pose_must_be_reachable(kitchen) -> None:
     with pytest.raises(InvalidArgumentError):
         HouseEnv(width=64, height=64).reset(kitchen, Pose(0.5, 2.5))
+
+
+def _house_with(object_type: str):
+    from eif_agent.envs.house.procedural import generate_house
+
+    for seed in range(50):
+        house = generate_house(seed)
+        if any(o.object_type == object_type for o in house.objects):
+            return house
+    raise AssertionError(f"no {object_type} in 50 generated houses")
+
+
+def test_drawers_slide_out_and_show_their_contents() -> None:
+    from dataclasses import replace
+
+    from eif_agent.envs.house.scene import SceneObject
+
+    house = _house_with("Drawer")
+    drawer = next(o for o in house.objects if o.object_type == "Drawer")
+    phone = SceneObject("CellPhone|test", "CellPhone", drawer.x, drawer.z, drawer.y + 0.02, 0.07, 0.01, 0.14,
+                        parent_id=drawer.object_id)
+    house = replace(house, objects=[*house.objects, phone])
+    env = HouseEnv(width=128, height=128)
+    env.reset(house)
+    goto(env, drawer.object_id)
+    assert phone.object_id not in env.step("Pass").segments.values()
+    before = (env.world.objects[drawer.object_id].x, env.world.objects[drawer.object_id].z)
+    obs = env.step("OpenObject", objectId=drawer.object_id)
+    assert obs.last_action_success
+    moved = env.world.objects[drawer.object_id]
+    assert (moved.x, moved.z) != before
+    assert env.world.objects[phone.object_id].x - moved.x == pytest.approx(phone.x - before[0])
+    assert not env.world.is_hidden(env.world.objects[phone.object_id])
+    assert env.step("CloseObject", objectId=drawer.object_id).last_action_success
+    closed = env.world.objects[drawer.object_id]
+    assert (closed.x, closed.z) == pytest.approx(before)
+
+
+def test_open_doorways_are_frames_you_can_see_through(kitchen) -> None:
+    from dataclasses import replace
+
+    from eif_agent.envs.house.geometry import object_boxes
+    from eif_agent.envs.house.navgrid import blocks_walking
+    from eif_agent.envs.house.scene import SceneObject
+    from eif_agent.envs.house.world import World
+
+    door = SceneObject("Doorway|test", "Doorway", 2.5, 0.0, 0.0, 1.0, 2.1, 0.1, is_open=True)
+    world = World(replace(kitchen, objects=[*kitchen.objects, door]))
+    boxes = object_boxes(world, world.objects["Doorway|test"])
+    assert len(boxes) == 3 and not blocks_walking(door)
+    # the middle of the passage, below the lintel, is in no box
+    assert not any(b[0] <= 2.5 <= b[3] and b[1] <= 1.0 <= b[4] for b in boxes)
+    assert blocks_walking(replace(door, is_open=False))

@@ -70,8 +70,21 @@ def _shell_boxes(obj: SceneObject, open_front: bool) -> list[Box]:
     return boxes
 
 
+def _frame_boxes(obj: SceneObject) -> list[Box]:
+    """An open doorway: two jambs and a lintel, so the passage through it stays clear."""
+    x0, z0, x1, z1 = obj.footprint()
+    y0, y1 = obj.y, obj.top
+    t = 0.06
+    lintel = max(y1 - 0.12, y0)
+    if obj.size_x >= obj.size_z:
+        return [(x0, y0, z0, x0 + t, y1, z1), (x1 - t, y0, z0, x1, y1, z1), (x0, lintel, z0, x1, y1, z1)]
+    return [(x0, y0, z0, x1, y1, z0 + t), (x0, y0, z1 - t, x1, y1, z1), (x0, lintel, z0, x1, y1, z1)]
+
+
 def object_boxes(world: World, obj: SceneObject) -> list[Box]:
     spec = world.spec(obj)
+    if spec.kind == "structure" and spec.openable and obj.is_open:
+        return _frame_boxes(obj)
     if spec.contain == "in" and spec.openable and obj.is_open:
         return _shell_boxes(obj, open_front=True)
     if spec.contain == "in" and not spec.openable and spec.kind != "part" and world.children(obj.object_id):

@@ -115,8 +115,22 @@ def open_object(world: World, oid: str) -> str | None:
     if spec.toggleable and spec.heat_source and obj.is_toggled:
         return "Target must be OFF to open!"
     obj.is_open = True
+    if spec.kind == "part" and spec.contain == "in":
+        _slide(world, obj, +1.0)
     world.touch()
     return None
+
+
+def _slide(world: World, drawer: SceneObject, sign: float) -> None:
+    """Drawers slide out of their furniture when opened (and back when closed), contents and all.
+
+    Without this an open drawer would stay inside its dresser's box, where
+    nothing in it could ever be seen.
+    """
+    rad = math.radians(drawer.facing)
+    depth = drawer.size_z if int(round(drawer.facing)) % 180 == 0 else drawer.size_x
+    dist = sign * 0.8 * depth
+    world.move_subtree(drawer.object_id, round(math.sin(rad) * dist, 4), 0.0, round(math.cos(rad) * dist, 4))
 
 
 def close_object(world: World, oid: str) -> str | None:
@@ -127,6 +141,8 @@ def close_object(world: World, oid: str) -> str | None:
     if not obj.is_open:
         return f"{oid} is already closed"
     obj.is_open = False
+    if spec.kind == "part" and spec.contain == "in":
+        _slide(world, obj, -1.0)
     if spec.cold_source:
         for cid in world.descendants(oid):
             world.objects[cid].temperature = "Cold"

@@ -18,6 +18,7 @@ from eif_agent.envs.house.scene import GRID_SIZE, House, SceneObject
 AGENT_RADIUS = 0.2  # metres; AI2-THOR's default agent capsule is about this wide
 OBSTACLE_RES = 0.05  # metres per cell of the obstacle raster
 BLOCKING_MAX_BOTTOM = 1.7  # objects whose bottom is above this do not block walking
+PASSABLE_WHEN_OPEN = frozenset({"Doorway"})  # an open doorway is a frame around a passage
 
 
 def snap(v: float) -> float:
@@ -27,6 +28,8 @@ def snap(v: float) -> float:
 
 def blocks_walking(obj: SceneObject) -> bool:
     """Floor-standing objects block the agent; things on or in receptacles do not."""
+    if obj.object_type in PASSABLE_WHEN_OPEN and obj.is_open:
+        return False
     return obj.parent_id is None and not obj.is_picked_up and not obj.removed and obj.y < BLOCKING_MAX_BOTTOM
 
 

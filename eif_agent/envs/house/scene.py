@@ -134,6 +134,10 @@ class House:
     start: Pose
     source: dict[str, Any] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        # plain floats, so repr and JSON never show numpy scalars
+        self.bounds = tuple(float(v) for v in self.bounds)  # type: ignore[assignment]
+
     def object(self, object_id: str) -> SceneObject:
         for obj in self.objects:
             if obj.object_id == object_id:
