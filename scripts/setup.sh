@@ -8,5 +8,11 @@ if [ ! -x .venv/bin/python ]; then
   echo "creating .venv with $($PY --version)"
   "$PY" -m venv .venv
 fi
-.venv/bin/python -m pip install --quiet --disable-pip-version-check -e '.[dev]' 2>&1 | grep -v "is ignored" || true
+log=$(mktemp)
+if ! .venv/bin/python -m pip install --disable-pip-version-check -e '.[dev]' >"$log" 2>&1; then
+  grep -v "is ignored" "$log" | tail -40
+  echo "setup failed: pip could not install eif-agent (full log: $log)" >&2
+  exit 1
+fi
+rm -f "$log"
 .venv/bin/python -c "import eif_agent, numba; print('eif-agent', eif_agent.__version__, 'ready in .venv')"
