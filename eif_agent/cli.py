@@ -62,15 +62,18 @@ def cmd_bench(args: argparse.Namespace) -> int:
         print(f"unknown benchmark {args.what!r}; available: sim", file=sys.stderr)
         return 2
     from eif_agent.benchmarks.sim import run_sim_bench
+    from eif_agent.errors import EifError
 
-    episode_house = None
+    episode_house, episodes = None, None
     try:
-        from eif_agent.envs.house.episodes import episode_ref, load_eif_episode
+        from eif_agent.envs.house.episodes import benchmark_dir, load_eif_episode, load_episodes
 
-        episode_house = load_eif_episode(episode_ref("short_dev:0", root=args.benchmark_dir).load())
-    except Exception as exc:  # the benchmark folder is optional for this bench
-        print(f"(episode house skipped: {exc})")
-    results = run_sim_bench(quick=args.quick, episode_house=episode_house)
+        root = benchmark_dir(args.benchmark_dir) / "eif_unknown"
+        episodes = [e for name in ("short_dev", "hard_dev") for e in load_episodes(root / f"{name}.json")]
+        episode_house = load_eif_episode(episodes[0])
+    except EifError as exc:  # the benchmark folder is optional for this bench
+        print(f"(benchmark houses skipped: {exc})")
+    results = run_sim_bench(quick=args.quick, episode_house=episode_house, episodes=episodes)
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(json.dumps(results, indent=1))

@@ -61,7 +61,21 @@ def render_ms(house: House, resolution: int, frames: int) -> float:
     return statistics.median(times)
 
 
-def run_sim_bench(quick: bool = False, episode_house: House | None = None, log: Callable[[str], None] = print) -> dict[str, Any]:
+def episode_load_ms(episodes: list[Any]) -> float:
+    """Median time to rebuild one benchmark house from its parsed record."""
+    from eif_agent.envs.house.episodes import load_eif_episode
+
+    load_eif_episode(episodes[0])
+    it = iter(episodes)
+    return _median_ms(lambda: load_eif_episode(next(it)), len(episodes))
+
+
+def run_sim_bench(
+    quick: bool = False,
+    episode_house: House | None = None,
+    episodes: list[Any] | None = None,
+    log: Callable[[str], None] = print,
+) -> dict[str, Any]:
     """Run every scenario; returns a JSON-safe dict of figures."""
     n_gen = 20 if quick else 100
     steps = 200 if quick else 1000
@@ -77,6 +91,9 @@ def run_sim_bench(quick: bool = False, episode_house: House | None = None, log: 
         results[f"house_generation_ms_{scale}"] = round(
             _median_ms(lambda s=scale, it=seeds: generate_house(next(it), scale=s), n_gen), 2)  # type: ignore[misc]
         log(f"house generation ({scale}): {results[f'house_generation_ms_{scale}']} ms median over {n_gen}")
+    if episodes:
+        results["episode_load_ms"] = round(episode_load_ms(episodes), 2)
+        log(f"benchmark house rebuild: {results['episode_load_ms']} ms median over {len(episodes)} episodes")
     houses = {"normal": generate_house(1, "normal"), "large": generate_house(1, "large")}
     if episode_house is not None:
         houses["episode"] = episode_house
