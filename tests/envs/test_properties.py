@@ -122,3 +122,44 @@ def test_a_long_random_episode_exercises_every_interaction() -> None:
             succeeded.add(action)
         check_invariants(env, original)
     assert set(INTERACTIONS) - {"SliceObject"} <= succeeded, f"never succeeded: {set(INTERACTIONS) - succeeded}"
+
+
+def _clearance(house, x: float, z: float) -> float:
+    from eif_agent.envs.house.navgrid import BLOCKING_MAX_BOTTOM, blocks_walking
+
+    boxes = [(w.x0, w.z0, w.x1, w.z1) for w in house.walls if w.y0 < BLOCKING_MAX_BOTTOM]
+    boxes += [o.footprint() for o in house.objects if blocks_walking(o)]
+    best = float("inf")
+    for x0, z0, x1, z1 in boxes:
+        dx = max(x0 - x, 0.0, x - x1)
+        dz = max(z0 - z, 0.0, z - z1)
+        best = min(best, (dx * dx + dz * dz) ** 0.5)
+    return best
+
+
+@given(st.integers(0, 10_000), st.sampled_from(["normal", "large"]))
+@settings(max_examples=6, deadline=None)
+def test_the_agent_never_stands_in_a_wall_or_furniture(seed: int, scale: str) -> None:
+    """Every reachable position of a generated house keeps the agent's disc clear (5 cm raster slack)."""
+    from eif_agent.envs.house.navgrid import AGENT_RADIUS
+    from eif_agent.envs.house.procedural import generate_house
+
+    house = generate_house(seed, scale)
+    worst = min(_clearance(house, x, z) for x, z in house.reachable)
+    assert worst >= AGENT_RADIUS - 0.05 - 1e-9
+
+
+def test_random_episodes_in_generated_houses_keep_invariants() -> None:
+    import random
+
+    from eif_agent.envs.house.procedural import generate_house
+
+    rng = random.Random(3)
+    choices = [*INTERACTIONS, "GoTo", "GoTo", "MoveAhead", "MoveAhead", "RotateLeft", "RotateRight", "LookDown", "LookUp"]
+    for seed, scale in ((11, "normal"), (12, "large")):
+        env = HouseEnv(width=64, height=64)
+        obs = env.reset(generate_house(seed, scale))
+        original = set(env.world.objects)
+        for _ in range(150):
+            obs = apply(env, obs, rng.choice(choices), rng.randrange(10_000))
+            check_invariants(env, original)
