@@ -61,8 +61,13 @@ class ObstacleRaster:
         return int(round((x - self.x0) / self.res)), int(round((z - self.z0) / self.res))
 
     def _fill(self, occ: np.ndarray, x0: float, z0: float, x1: float, z1: float, value: bool) -> None:
-        ix0, iz0 = self._cell(x0, z0)
-        ix1, iz1 = self._cell(x1, z1)
+        # conservative: every cell the box touches is an obstacle, so quantisation never
+        # lets the agent closer to furniture than the raster says
+        eps = 1e-6
+        ix0 = int(np.floor((x0 - self.x0) / self.res + eps))
+        iz0 = int(np.floor((z0 - self.z0) / self.res + eps))
+        ix1 = int(np.ceil((x1 - self.x0) / self.res - eps))
+        iz1 = int(np.ceil((z1 - self.z0) / self.res - eps))
         ix1, iz1 = max(ix1, ix0 + 1), max(iz1, iz0 + 1)
         occ[max(iz0, 0) : min(iz1, self.nz), max(ix0, 0) : min(ix1, self.nx)] = value
 
