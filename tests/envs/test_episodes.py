@@ -29,9 +29,12 @@ from eif_agent.envs.house.episodes import (
 from eif_agent.envs.house.navgrid import AGENT_RADIUS, BLOCKING_MAX_BOTTOM
 from eif_agent.envs.house.rebuild import FREE_HALF, IN_OFFSET
 from eif_agent.envs.house.scene import WALL_HEIGHT, House, SceneObject
+from eif_agent.envs.house.supports import VANITY_HEIGHT
 from eif_agent.errors import InvalidArgumentError, MalformedEpisodeError, MissingDataError
 
 FILES = ("short_dev", "hard_dev")
+FLOOR_SHARE_BOUND = 0.05  # measured 3.1 % (187 of 6,020) of surface-mounted objects left on the floor
+COUNTER_H = default_catalog().get("CounterTop").size[1]
 
 
 def tiny_record() -> dict[str, Any]:
@@ -72,6 +75,9 @@ def test_tiny_record_parses_and_rebuilds() -> None:
     basin = by_type["SinkBasin"]
     assert basin.object_id == f"{by_type['Sink'].object_id}|SinkBasin" and basin.parent_id == by_type["Sink"].object_id
     assert basin.y == pytest.approx(by_type["Sink"].top - 0.03)
+    # no counter listed and no kitchen company within reach: a bathroom sink on a vanity
+    assert by_type["Sink"].y == VANITY_HEIGHT and house.source["placement"][by_type["Sink"].object_id] == "unlisted support h=0.80"
+    assert not by_type["Doorway"].is_open  # at z = 0, off the reachable floor (z >= 1)
     assert house.reachable == ep.reachable and (house.start.x, house.start.z) == ep.reachable[0]
     assert house.house_id == "eif--0-house7" and house.source["kind"] == "eif_episode"
 
@@ -182,7 +188,8 @@ def test_free_floor_is_free(rebuilt: list[tuple[EifEpisode, House, float]]) -> N
     for _, house, _ in rebuilt:
         pts = np.asarray(house.reachable)
         standing = [o for o in house.objects if o.parent_id is None and catalog.get(o.object_type).mount != "wall"]
-        assert all(o.y == 0.0 for o in standing)
+        lifted = {oid: s["height"] for s in house.source["unlisted_supports"] for oid in s["objects"]}
+        assert all(o.y == lifted.get(o.object_id, 0.0) for o in standing)
         blocking = np.array([o.footprint() for o in standing if o.y < BLOCKING_MAX_BOTTOM]).reshape(-1, 4)
         if len(blocking):
             assert _min_dist(blocking, pts).min() >= AGENT_RADIUS - 1e-6, house.house_id
@@ -220,7 +227,8 @@ def test_parents_are_consistent(rebuilt: list[tuple[EifEpisode, House, float]]) 
     for _, house, _ in rebuilt:
         by_id = {o.object_id: o for o in house.objects}
         for o in house.objects:
-            assert not o.is_open and not o.is_toggled, o.object_id  # closed, off
+            assert not o.is_toggled, o.object_id  # off
+            assert o.is_open == (house.source["doorways"].get(o.object_id) == "open"), o.object_id  # closed but used doors
             if o.parent_id is None:
                 continue
             parent = by_id[o.parent_id]
@@ -246,7 +254,9 @@ def test_parents_are_consistent(rebuilt: list[tuple[EifEpisode, House, float]]) 
     assert fridge_cases > 0, "no food found inside a fridge footprint: the containment rule went untested"
 
 
-def test_rebuild_is_deterministic(bench: Path) -> None:
+def test_rebuild_is_deterministic(bench: Path, rebuilt: list[tuple[EifEpisode, House, float]]) -> None:
+    for ep, house, _ in rebuilt:  # every episode, loaded a second time
+        assert load_eif_episode(ep).to_dict() == house.to_dict(), house.house_id
     for name in FILES:
         path = bench / "eif_unknown" / f"{name}.json"
         raw = json.loads(path.read_text())
@@ -256,3 +266,94 @@ def test_rebuild_is_deterministic(bench: Path) -> None:
             assert first == again
             assert House.from_dict(json.loads(json.dumps(first))).to_dict() == first
     assert episode_ref("short_dev:2", bench).load().index == 2
+
+
+# ---------------------------------------------------------------- unlisted supports and doorways
+
+
+def _room_record(objects: str) -> dict[str, Any]:
+    """The tiny record's 2.5 m room (reachable x, z in [1.0, 2.5]) with another object list."""
+    return {**tiny_record(), "input": objects, "output": tiny_record()["output"][1:]}
+
+
+def _disc_clear(box: tuple[float, float, float, float] | list[float], pts: np.ndarray) -> bool:
+    return bool(_min_dist(np.asarray([box], dtype=float), pts).min() >= AGENT_RADIUS - 1e-6)
+
+
+def test_neighbours_share_one_unlisted_counter() -> None:
+    # a Toaster and a Spatula 0.3 m apart (footprint to footprint) beyond the room's far edge,
+    # no counter listed: one counter-high box under both; a ball in mid-room stays on the floor
+    objects = "[Toaster: (1.5, 2.95, 0.36, 0.22), Spatula: (2.02, 2.95, 0.08, 0.3), BasketBall: (1.75, 1.75, 0.24, 0.24)]"
+    house = load_eif_episode(_room_record(objects))
+    by_type = {o.object_type: o for o in house.objects}
+    toaster, spatula, ball = by_type["Toaster"], by_type["Spatula"], by_type["BasketBall"]
+    (support,) = house.source["unlisted_supports"]
+    assert sorted(support["objects"]) == sorted([toaster.object_id, spatula.object_id])
+    assert support["height"] == pytest.approx(COUNTER_H)
+    for obj in (toaster, spatula):
+        assert obj.parent_id is None and obj.y == pytest.approx(COUNTER_H)
+        assert house.source["placement"][obj.object_id] == f"unlisted support h={COUNTER_H:.2f}"
+        x0, z0, x1, z1 = obj.footprint()
+        bx0, bz0, bx1, bz1 = support["box"]
+        assert bx0 <= x0 and bz0 <= z0 and x1 <= bx1 and z1 <= bz1  # the box holds the object
+    pts = np.asarray(house.reachable)
+    assert _disc_clear(support["box"], pts)
+    boxes = [w for w in house.walls if [w.x0, w.z0, w.x1, w.z1] == support["box"]]
+    assert len(boxes) == 1 and boxes[0].y0 == 0.0 and boxes[0].y1 == pytest.approx(COUNTER_H)
+    # the ball's footprint lies in agent discs: no support can stand there
+    assert ball.y == 0.0 and house.source["placement"][ball.object_id] == "floor"
+    assert house.source["unsupported"] == {ball.object_id: "footprint crosses an agent disc"}
+
+
+def test_doorway_across_reachable_floor_starts_open() -> None:
+    objects = "[door: (1.75, 1.0, 1.0, 0.2), door: (1.75, 0.0, 1.0, 0.1)]"
+    house = load_eif_episode(_room_record(objects))
+    across, beside = sorted((o for o in house.objects if o.object_type == "Doorway"), key=lambda o: -o.z)
+    assert across.is_open and house.source["doorways"][across.object_id] == "open"
+    assert not beside.is_open and house.source["doorways"][beside.object_id] == "closed"
+
+
+def test_synthetic_rebuild_is_deterministic() -> None:
+    record = _room_record("[Toaster: (1.5, 2.95, 0.36, 0.22), Spatula: (2.02, 2.95, 0.08, 0.3), Sink: (3.2, 1.0, 0.6, 0.5)]")
+    assert load_eif_episode(record).to_dict() == load_eif_episode(json.loads(json.dumps(record))).to_dict()
+
+
+def test_unlisted_supports_on_the_benchmark(rebuilt: list[tuple[EifEpisode, House, float]]) -> None:
+    catalog = default_catalog()
+    surface = on_floor = lifted = 0
+    for _, house, _ in rebuilt:
+        pts = np.asarray(house.reachable)
+        by_id = {o.object_id: o for o in house.objects}
+        for o in house.objects:  # every chain ends at a parentless object of this house
+            assert all(a.object_id in by_id for a in _ancestors(o, by_id)), o.object_id
+        walls = {(w.x0, w.z0, w.x1, w.z1, w.y0, w.y1) for w in house.walls}
+        for support in house.source["unlisted_supports"]:
+            box, h = support["box"], support["height"]
+            assert (*box, 0.0, h) in walls, house.house_id
+            assert _disc_clear(box, pts), (house.house_id, box)  # no support covers an agent disc
+            for oid in support["objects"]:
+                o = by_id[oid]
+                assert o.parent_id is None and o.y == h and catalog.get(o.object_type).mount == "surface"
+                _, x, z, _, _ = house.source["listed"][oid]
+                assert box[0] - 1e-6 <= x <= box[2] + 1e-6 and box[1] - 1e-6 <= z <= box[3] + 1e-6  # holds the pivot
+                assert _disc_clear(o.footprint(), pts)
+        for oid, placement in house.source["placement"].items():
+            if catalog.get(by_id[oid].object_type).mount != "surface" or by_id[oid].object_type == "SinkBasin":
+                continue
+            surface += 1
+            lifted += placement.startswith("unlisted support h=")
+            on_floor += placement == "floor"
+            if placement != "floor":
+                continue
+            why = house.source["unsupported"][oid]  # every one left on the floor says why
+            if why == "footprint crosses an agent disc":
+                _, x, z, sx, sz = house.source["listed"][oid]
+                dx, dz = house.source["shifted"].get(oid, (0.0, 0.0))
+                assert not _disc_clear((x + dx - sx / 2, z + dz - sz / 2, x + dx + sx / 2, z + dz + sz / 2), pts), oid
+            else:
+                assert why == "pivot inside a doorway or another object's box", (oid, why)
+        for o in house.objects:
+            if o.object_type == "Doorway":
+                assert o.is_open == (not _disc_clear(o.footprint(), pts)), o.object_id
+    assert lifted > 0.3 * surface
+    assert on_floor < FLOOR_SHARE_BOUND * surface, f"{on_floor} of {surface} surface-mounted objects on the floor"

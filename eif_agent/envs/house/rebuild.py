@@ -5,7 +5,9 @@ the truth about free floor (an L-shaped counter's AABB spans the corner it wraps
 0.25 m square around each reachable point is floor, a floor-standing object's box is cut back
 clear of every agent disc, and what is neither floor nor furniture nor a thin gap is wall. The
 0.05 m raster's cell edges fall on the free squares' edges, so a free square is exactly 5 x 5
-cells and no rounding decides what is floor. Conventions: ``docs/episode-rebuild.md``.
+cells and no rounding decides what is floor. A surface object with nothing listed beneath it
+gets an *unlisted support* box (:mod:`eif_agent.envs.house.supports`), and a doorway across
+reachable floor starts open. Conventions: ``docs/episode-rebuild.md``.
 """
 
 from __future__ import annotations
@@ -28,11 +30,17 @@ from eif_agent.envs.house.scene import (
     WallBox,
     format_object_id,
 )
+from eif_agent.envs.house.supports import (
+    Box,
+    Support,
+    plan_supports,
+    seat,
+    support_height,
+    support_kind,
+)
 
 if TYPE_CHECKING:
     from eif_agent.envs.house.episodes import EifEpisode
-
-Box = tuple[float, float, float, float]  # x0, z0, x1, z1
 
 RES = 0.05  # metres per raster cell, as the paper's semantic map
 MARGIN = 0.5  # metres of raster around the data, so the outer walls have thickness
@@ -179,6 +187,14 @@ def nearest_clear_cell(x: float, z: float, points: np.ndarray, reach: float = 0.
     return (float(cx0[cols[k]]), float(cz0[rows[k]]), float(cx1[cols[k]]), float(cz1[rows[k]]))
 
 
+def crosses_agent_discs(box: Box, points: np.ndarray, radius: float = AGENT_RADIUS) -> bool:
+    """Whether ``box`` overlaps the agent disc around any point (a doorway the agent uses)."""
+    x0, z0, x1, z1 = box
+    dx = np.maximum(np.maximum(x0 - points[:, 0], 0.0), points[:, 0] - x1)
+    dz = np.maximum(np.maximum(z0 - points[:, 1], 0.0), points[:, 1] - z1)
+    return bool((dx * dx + dz * dz < radius * radius - _EPS).any())
+
+
 def wall_mask(raster: Raster, free: np.ndarray, furniture: np.ndarray, gap: float = GAP) -> np.ndarray:
     """Wall = neither free floor, nor furniture, nor a thin gap between the two."""
     return ~(free | furniture | (raster.near(free, gap) & raster.near(furniture, gap)))
@@ -233,7 +249,8 @@ class _Item:
     sx: float
     sz: float
     parent: int | None = None
-    placement: str = ""  # receptacle | beneath | floor | wall | part
+    placement: str = ""  # receptacle | beneath | floor | wall | part | unlisted support h=…
+    base: float = 0.0  # bottom of a parentless, non-wall object: 0, or an unlisted support's top
     y: float | None = None
     h: float = 0.0
     box: Box | None = None  # collision box of a floor-standing object
@@ -275,18 +292,23 @@ def _fit_into(items: list[_Item], pts: np.ndarray) -> dict[int, list[float]]:
 
 def _choose_parents(items: list[_Item]) -> None:
     """Parent rule: the smallest accepting receptacle whose footprint holds the pivot; else the
-    smallest floor-standing or receptacle furniture beneath (on its top anyway: not a TV); else
-    the floor. A parent is strictly larger than its child, so the relation is acyclic."""
+    smallest floor-standing or receptacle furniture beneath (on its top anyway: not a TV); a
+    parent so far is strictly larger than its child, so the relation is acyclic. Else the
+    smallest *floor-mounted* furniture with a top beneath, even a smaller one (a TV wider than
+    its listed stand): floor-mounted furniture never has a parent, so no cycle either.
+    Else nothing listed holds it (placement ``floor``; it may get an unlisted support later)."""
     for i, it in enumerate(items):
         if not it.placement and it.spec.mount in ("wall", "floor"):
             it.placement = it.spec.mount
         if it.placement:
             continue
         area = it.sx * it.sz
-        under = [j for j, o in enumerate(items) if j != i and o.spec.mount != "wall" and o.sx * o.sz > area and o.contains(it.x, it.z)]
+        beneath = [j for j, o in enumerate(items) if j != i and o.spec.mount != "wall" and o.contains(it.x, it.z)]
+        under = [j for j in beneath if items[j].sx * items[j].sz > area]
         accepting = [j for j in under if items[j].spec.contain and items[j].spec.accepts(it.spec.name)]
         furniture = [j for j in under if items[j].spec.mount == "floor" or (items[j].spec.kind == "furniture" and items[j].spec.contain)]
-        for kind, pool in (("receptacle", accepting), ("beneath", furniture)):
+        smaller = [j for j in beneath if items[j].spec.mount == "floor" and items[j].spec.contain == "on"]
+        for kind, pool in (("receptacle", accepting), ("beneath", furniture), ("beneath", smaller)):
             if pool:
                 it.parent, it.placement = min(pool, key=lambda j: (items[j].sx * items[j].sz, j)), kind
                 break
@@ -301,7 +323,7 @@ def _place_height(items: list[_Item], i: int) -> float:
     if it.y is None:
         it.h = BASIN_DEPTH if it.placement == "part" else float(it.spec.size[1])
         if it.parent is None:
-            it.y = float(it.spec.mount_height) if it.placement == "wall" else 0.0
+            it.y = float(it.spec.mount_height) if it.placement == "wall" else it.base
         else:
             parent, base = items[it.parent], _place_height(items, it.parent)
             if it.placement == "part":
@@ -332,6 +354,74 @@ def _object_ids(items: list[_Item]) -> list[str]:
     return ids
 
 
+def _cut_back(items: list[_Item], i: int, standing: list[int], pts: np.ndarray, shrunk: dict[int, float]) -> list[WallBox]:
+    """Give floor-standing ``items[i]`` its collision box, cut clear of the agent discs; returns
+    the clear remainders as low structure (kept off the other standing footprints)."""
+    it = items[i]
+    others = tuple(items[j].footprint() for j in standing if j != i)
+    box, pieces = shrink_clear_of(it.footprint(), pts, avoid=others)
+    it.box = box or nearest_clear_cell(it.cx, it.cz, pts) or (it.cx, it.cz, it.cx, it.cz)
+    if box != it.footprint():
+        shrunk[i] = round((it.box[2] - it.box[0]) * (it.box[3] - it.box[1]) / max(it.sx * it.sz, _EPS), 4)
+    return [WallBox(*p, 0.0, round(it.h, 4)) for p in pieces]
+
+
+def _box_of(w: WallBox) -> Box:
+    return (w.x0, w.z0, w.x1, w.z1)
+
+
+def _lift_unsupported(
+    items: list[_Item],
+    standing: list[int],
+    pts: np.ndarray,
+    catalog: Catalog,
+    shrunk: dict[int, float],
+    structure: list[WallBox],
+    unsupported: dict[int, str],
+) -> list[tuple[tuple[int, ...], Box, float]]:
+    """Put every surface object that has nothing listed beneath it on an unlisted support.
+
+    An object whose listed footprint crosses an agent disc stays on the floor and is cut back
+    like furniture (no support where the agent stands). The others get a support under their
+    *seat*: the footprint cut away from the furniture boxes and low structure (final here) and
+    the doorways that it grazes. A refused object's box is then something every support must
+    avoid too, so the planning repeats until nothing more is refused. Why each refused object
+    stays on the floor goes into ``unsupported``. Returns (members, box, height) per support.
+    """
+    orphans = [i for i in standing if items[i].spec.mount == "surface"]
+    listed = [(it.spec.name, it.x, it.z) for it in items if it.placement != "part"]
+    height = {i: support_height(support_kind(items[i].spec.name, items[i].x, items[i].z, listed), catalog) for i in orphans}
+    avoid = [b for i in standing if i not in height and (b := items[i].box) is not None] + [_box_of(w) for w in structure]
+    avoid += [it.footprint() for it in items if it.spec.name == "Doorway"]  # nothing stands in a doorway
+    for i in orphans:
+        if crosses_agent_discs(items[i].footprint(), pts):
+            unsupported[i] = "footprint crosses an agent disc"
+    groups: list[Support] = []
+    while True:
+        for i in [i for i in orphans if i in unsupported]:
+            pieces = _cut_back(items, i, standing, pts, shrunk)
+            structure += pieces
+            avoid += [items[i].box or items[i].footprint(), *map(_box_of, pieces)]
+        orphans = [i for i in orphans if i not in unsupported]
+        seats = {i: seat(items[i].footprint(), (items[i].x, items[i].z), avoid) for i in orphans}
+        needs = [(i, box, height[i]) for i, box in seats.items() if box is not None]
+        for i, box in seats.items():
+            if box is None:
+                unsupported[i] = "pivot inside a doorway or another object's box"
+        if len(needs) < len(orphans):
+            continue
+        groups, refused = plan_supports(needs, pts, avoid)
+        if not refused:  # a seat is clear by construction; kept for safety
+            break
+        for i in refused:
+            unsupported[i] = "no clear support"
+    for g in groups:
+        for i in g.members:
+            it = items[i]
+            it.base, it.box, it.placement = g.height, it.footprint(), f"unlisted support h={g.height:.2f}"
+    return [(g.members, g.box, g.height) for g in groups]
+
+
 def rebuild_house(episode: EifEpisode, catalog: Catalog | None = None) -> House:
     """Assemble the :class:`House` of one parsed episode."""
     catalog = catalog or default_catalog()
@@ -342,19 +432,20 @@ def rebuild_house(episode: EifEpisode, catalog: Catalog | None = None) -> House:
     shifted = _fit_into(items, pts)
     _choose_parents(items)
     for i in range(len(items)):
-        _place_height(items, i)
+        _place_height(items, i)  # heights of all; bottoms as if every orphan stood on the floor
 
     shrunk: dict[int, float] = {}
     structure: list[WallBox] = []
     standing = [i for i, it in enumerate(items) if it.parent is None and it.placement != "wall"]
     for i in standing:
-        it = items[i]
-        others = tuple(items[j].footprint() for j in standing if j != i)
-        box, pieces = shrink_clear_of(it.footprint(), pts, avoid=others)
-        it.box = box or nearest_clear_cell(it.cx, it.cz, pts) or (it.cx, it.cz, it.cx, it.cz)
-        structure += [WallBox(*p, 0.0, round(it.h, 4)) for p in pieces]
-        if box != it.footprint():
-            shrunk[i] = round((it.box[2] - it.box[0]) * (it.box[3] - it.box[1]) / max(it.sx * it.sz, _EPS), 4)
+        if items[i].spec.mount != "surface":  # listed floor furniture first: supports avoid it
+            structure += _cut_back(items, i, standing, pts, shrunk)
+    unsupported: dict[int, str] = {}
+    supports = _lift_unsupported(items, standing, pts, catalog, shrunk, structure, unsupported)
+    for it in items:  # again, now that some orphans (and what sits on them) stand on supports
+        it.y = None
+    for i in range(len(items)):
+        _place_height(items, i)
 
     feet = np.array([it.footprint() for it in items]).reshape(-1, 4)
     xs = np.concatenate([pts[:, 0] - FREE_HALF, pts[:, 0] + FREE_HALF, feet[:, 0], feet[:, 2]])
@@ -373,16 +464,22 @@ def rebuild_house(episode: EifEpisode, catalog: Catalog | None = None) -> House:
     pivots = np.array([(it.x, it.z) for it in items]).reshape(-1, 2)
     nearest = np.argmin(((pivots[:, None, :] - pts[None, :, :]) ** 2).sum(axis=2), axis=1) if items else []
     objects = []
+    doorways: dict[str, str] = {}
     for i, it in enumerate(items):
         x0, z0, x1, z1 = it.box if it.box is not None else it.footprint()
         near = pts[nearest[i]]
-        objects.append(SceneObject(
+        obj = SceneObject(
             object_id=ids[i], object_type=it.spec.name,
             x=round((x0 + x1) / 2, 4), z=round((z0 + z1) / 2, 4), y=round(float(it.y or 0.0), 4),
             size_x=round(x1 - x0, 4), size_y=round(it.h, 4), size_z=round(z1 - z0, 4),
             facing=cardinal_yaw(float(near[0]) - it.x, float(near[1]) - it.z),
             parent_id=None if it.parent is None else ids[it.parent],
-        ))
+        )
+        if obj.object_type == "Doorway":
+            # a door the agent walks through must be open; one off the reachable floor stays shut
+            obj.is_open = crosses_agent_discs(obj.footprint(), pts)
+            doorways[obj.object_id] = "open" if obj.is_open else "closed"
+        objects.append(obj)
     source = {
         "kind": "eif_episode", "split": episode.split, "index": episode.index, "house_id": episode.house_id,
         "listed": {ids[i]: [it.name, it.x, it.z, it.sx, it.sz] for i, it in enumerate(items)},
@@ -390,12 +487,17 @@ def rebuild_house(episode: EifEpisode, catalog: Catalog | None = None) -> House:
         "shifted": {ids[i]: move for i, move in shifted.items()},
         "shrunk": {ids[i]: kept for i, kept in shrunk.items()},
         "low_structure": len(structure),
+        "unlisted_supports": [
+            {"box": list(box), "height": h, "objects": [ids[i] for i in members]} for members, box, h in supports
+        ],
+        "unsupported": {ids[i]: why for i, why in sorted(unsupported.items())},
+        "doorways": doorways,
     }
     return House(
         house_id=f"eif-{episode.split}-{episode.index}-house{episode.house_id}",
         bounds=bounds,
         rooms=[],
-        walls=merge_walls(wall, raster) + structure,
+        walls=merge_walls(wall, raster) + structure + [WallBox(*box, 0.0, h) for _, box, h in supports],
         objects=objects,
         reachable=list(episode.reachable),
         start=Pose(*episode.reachable[0], longest_run_yaw(episode.reachable), horizon=30.0),
