@@ -8,6 +8,7 @@ cache load) and is excluded.
 
 from __future__ import annotations
 
+import os
 import platform
 import statistics
 import time
@@ -21,6 +22,17 @@ from eif_agent.envs.house.procedural import generate_house
 from eif_agent.envs.house.scene import House
 
 WALK = ("MoveAhead", "MoveAhead", "RotateLeft", "MoveAhead", "RotateRight", "MoveAhead", "LookDown", "LookUp")
+
+
+def _cpu_model() -> str:
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as info:
+            for line in info:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
 
 
 def _median_ms(fn: Callable[[], Any], repeats: int) -> float:
@@ -82,7 +94,7 @@ def run_sim_bench(
     frames = 100 if quick else 400
     generate_house(0)
     results: dict[str, Any] = {
-        "machine": {"python": platform.python_version(), "processor": platform.processor() or platform.machine(),
+        "machine": {"python": platform.python_version(), "cpu": _cpu_model(), "cores": os.cpu_count(),
                     "system": platform.platform()},
         "quick": quick,
     }
