@@ -1,0 +1,1 @@
+"""Perception: pixel features and dynamic region attention."""
