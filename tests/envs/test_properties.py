@@ -140,13 +140,18 @@ def _clearance(house, x: float, z: float) -> float:
 @given(st.integers(0, 10_000), st.sampled_from(["normal", "large"]))
 @settings(max_examples=6, deadline=None)
 def test_the_agent_never_stands_in_a_wall_or_furniture(seed: int, scale: str) -> None:
-    """Every reachable position of a generated house keeps the agent's disc clear (5 cm raster slack)."""
+    """Every reachable position of a generated house keeps the agent's disc clear.
+
+    Reachability is decided on a 5 cm obstacle raster (distance between cell
+    centres), so the true clearance can fall short of the radius by up to one
+    cell diagonal (0.071 m).
+    """
     from eif_agent.envs.house.navgrid import AGENT_RADIUS
     from eif_agent.envs.house.procedural import generate_house
 
     house = generate_house(seed, scale)
     worst = min(_clearance(house, x, z) for x, z in house.reachable)
-    assert worst >= AGENT_RADIUS - 0.05 - 1e-9
+    assert worst >= AGENT_RADIUS - 0.05 * 2**0.5 - 1e-9
 
 
 def test_random_episodes_in_generated_houses_keep_invariants() -> None:

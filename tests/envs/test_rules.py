@@ -371,3 +371,14 @@ def test_open_doorways_are_frames_you_can_see_through(kitchen) -> None:
     # the middle of the passage, below the lintel, is in no box
     assert not any(b[0] <= 2.5 <= b[3] and b[1] <= 1.0 <= b[4] for b in boxes)
     assert blocks_walking(replace(door, is_open=False))
+
+
+def test_old_observations_keep_describing_their_moment(env: HouseEnv) -> None:
+    ids = ids_by_type(env)
+    goto(env, ids["Apple"])
+    before = env.step("Pass")
+    env.step("PickupObject", objectId=ids["Apple"])
+    env.step("RotateLeft")
+    meta = {o["objectId"]: o for o in before.objects}  # read only now, after the world changed
+    assert not meta[ids["Apple"]]["isPickedUp"] and meta[ids["Apple"]]["visible"]
+    assert meta[ids["Apple"]]["parentReceptacles"] == [ids["CounterTop"]]

@@ -42,19 +42,35 @@ AGENT_Y = 0.9
 
 
 class _ObjectMetadata(Sequence[dict[str, Any]]):
-    """AI2-THOR's per-object metadata, built only when someone reads it.
+    """AI2-THOR's per-object metadata, completed only when someone reads it.
 
     The agent never needs it (it is ground truth), so a step should not pay
-    for a hundred dicts; the evaluator and oracles read it when they want.
+    for a hundred dicts. The static part is a snapshot taken when the world
+    last changed (shared, never mutated); the per-step part (``visible``,
+    ``distance``) is filled in on first access from this observation's pose,
+    so an old observation keeps describing the moment it was taken.
     """
 
-    def __init__(self, env: HouseEnv, visible: frozenset[str], pose: Pose) -> None:
-        self._build = lambda: env._metadata_list(visible, pose)
+    def __init__(self, static: list[dict[str, Any]], visible: frozenset[str], pose: Pose) -> None:
+        self._static = static
+        self._visible = visible
+        self._pose = pose
         self._items: list[dict[str, Any]] | None = None
 
     def _list(self) -> list[dict[str, Any]]:
         if self._items is None:
-            self._items = self._build()
+            px, pz = self._pose.x, self._pose.z
+            items = []
+            for entry in self._static:
+                d = dict(entry)
+                c, size = entry["axisAlignedBoundingBox"]["center"], entry["axisAlignedBoundingBox"]["size"]
+                dx = max(abs(px - c["x"]) - size["x"] / 2.0, 0.0)
+                dz = max(abs(pz - c["z"]) - size["z"] / 2.0, 0.0)
+                d["distance"] = round(math.hypot(dx, dz), 4)
+                d["visible"] = entry["objectId"] in self._visible
+                d["isInteractable"] = d["visible"]
+                items.append(d)
+            self._items = items
         return self._items
 
     @overload
@@ -65,7 +81,7 @@ class _ObjectMetadata(Sequence[dict[str, Any]]):
         return self._list()[i]
 
     def __len__(self) -> int:
-        return len(self._list())
+        return len(self._static)
 
     def __iter__(self) -> Iterator[dict[str, Any]]:
         return iter(self._list())
@@ -322,25 +338,17 @@ class HouseEnv:
             last_action_success=success,
             error_message=error,
             inventory=inventory,
-            objects=_ObjectMetadata(self, visible, self.pose),  # type: ignore[arg-type]
+            objects=_ObjectMetadata(self._static_metadata(), visible, self.pose),  # type: ignore[arg-type]
             action_return=action_return,
             step_count=self.step_count,
         )
 
-    def _metadata_list(self, visible: frozenset[str], pose: Pose) -> list[dict[str, Any]]:
+    def _static_metadata(self) -> list[dict[str, Any]]:
+        """The state-dependent metadata, rebuilt only when the world changed."""
         world = self.world
         if self._static_meta is None or self._static_meta[0] != world.version:
             self._static_meta = (world.version, [self._static_entry(o) for o in world.objects.values()])
-        out = []
-        for entry in self._static_meta[1]:
-            obj = world.objects.get(entry["objectId"])
-            d = dict(entry)
-            dist = obj.distance_xz(pose.x, pose.z) if obj is not None else math.inf
-            d["distance"] = round(dist, 4)
-            d["visible"] = entry["objectId"] in visible
-            d["isInteractable"] = d["visible"]
-            out.append(d)
-        return out
+        return self._static_meta[1]
 
     def _static_entry(self, obj: Any) -> dict[str, Any]:
         world = self.world
