@@ -31,6 +31,7 @@ class EifError(Exception):
         text = f"[{self.code.value}] {message}"
         if hint:
             text += f"\n  hint: {hint}"
+        text += f"\n  see: docs/troubleshooting.md#{self.code.value.lower().replace('_', '-')}"
         super().__init__(text)
 
 
