@@ -18,6 +18,7 @@ class ErrorCode(str, Enum):
     MISSING_DATA = "MISSING_DATA"
     INVALID_STATE = "INVALID_STATE"
     UNKNOWN_OBJECT_TYPE = "UNKNOWN_OBJECT_TYPE"
+    MISSING_DEPENDENCY = "MISSING_DEPENDENCY"
 
 
 class EifError(Exception):
@@ -57,6 +58,12 @@ class MissingDataError(EifError, FileNotFoundError):
     """A data path (benchmark folder, asset database, checkpoint) is absent."""
 
     code = ErrorCode.MISSING_DATA
+
+
+class MissingDependencyError(EifError, ImportError):
+    """An optional package (an extra such as ``[clip]``) is not installed."""
+
+    code = ErrorCode.MISSING_DEPENDENCY
 
 
 class InvalidStateError(EifError, ValueError):

@@ -1,0 +1,265 @@
+"""A scripted frontier explorer: the map, frontiers and navigation working together.
+
+This is not the agent (there is no planner and no instruction): it is the
+loop every later controller builds on, and the way to *see* the mapping layer
+work. It looks around, folds every frame into the :class:`SemanticMap`,
+extracts frontiers, walks to the cheapest one by A* over the map (never over
+the simulator's ground truth), looks around again, and repeats until no
+frontier is left or the step budget is spent. Collisions are remembered and
+the route is re-planned when the map shows the path blocked.
+
+Everything it reads is what an agent may read: rgb, depth, instance ids and
+segments, pose, intrinsics and action results.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from eif_agent.envs.base import Env, Observation, Pose
+from eif_agent.mapping.config import MapConfig
+from eif_agent.mapping.frontiers import (
+    Frontier,
+    FrontierTracker,
+    extract_frontiers,
+    frontier_tokens,
+    paper_min_area,
+)
+from eif_agent.mapping.navigation import (
+    STEP,
+    NavGrid,
+    Navigator,
+    look_around_actions,
+    path_cost_field,
+)
+from eif_agent.mapping.render import render_map
+from eif_agent.mapping.semantic_map import SemanticMap
+from eif_agent.perception.attention import RegionAttention
+from eif_agent.perception.base import FeatureExtractor, extract_observation
+
+REPLAN_EVERY = 4  # steps between checks that the planned path is still free on the map
+
+
+@dataclass
+class ExplorationLog:
+    """What happened, step by step, for reports and pictures."""
+
+    steps: int = 0
+    collisions: int = 0
+    look_arounds: int = 0
+    frontier_goals: list[int] = field(default_factory=list)
+    explored_m2: list[float] = field(default_factory=list)
+    path: list[tuple[float, float]] = field(default_factory=list)
+    map_ms: list[float] = field(default_factory=list)
+    frontier_ms: list[float] = field(default_factory=list)
+    plan_ms: list[float] = field(default_factory=list)
+    stop_reason: str = ""
+    pictures: list[np.ndarray] = field(default_factory=list, repr=False)
+
+    def summary(self) -> dict[str, Any]:
+        def med(v: list[float]) -> float | None:
+            return round(float(np.median(v)), 3) if v else None
+
+        return {
+            "steps": self.steps,
+            "collisions": self.collisions,
+            "look_arounds": self.look_arounds,
+            "frontiers_visited": len(self.frontier_goals),
+            "explored_m2": round(self.explored_m2[-1], 2) if self.explored_m2 else 0.0,
+            "map_update_ms_median": med(self.map_ms),
+            "frontier_ms_median": med(self.frontier_ms),
+            "plan_ms_median": med(self.plan_ms),
+            "stop_reason": self.stop_reason,
+        }
+
+
+class FrontierExplorer:
+    """Nearest-frontier exploration over an online semantic map."""
+
+    def __init__(
+        self,
+        env: Env,
+        config: MapConfig | None = None,
+        extractor: FeatureExtractor | None = None,
+        attention: RegionAttention | None = None,
+        targets: Sequence[str] = (),
+        min_frontier_cells: float | None = None,
+        fallback_fraction: float | None = 0.4,
+        picture_every: int = 0,
+        seed: int = 0,
+    ) -> None:
+        self.env = env
+        self.config = config or MapConfig()
+        if extractor is None and self.config.features:
+            # no encoder, no features: the paper's "No Feature" map (category and occupancy only)
+            self.config = replace(self.config, features=False)
+        self.extractor = extractor
+        self.attention = attention
+        self.targets = tuple(targets)
+        self.tracker = FrontierTracker(min_cells=min_frontier_cells)
+        self.min_frontier_cells = min_frontier_cells
+        self.fallback_fraction = fallback_fraction
+        self.navigator = Navigator()
+        self.picture_every = picture_every
+        self.seed = seed
+        self.map: SemanticMap | None = None
+        self.frontiers: list[Frontier] = []
+        self.log = ExplorationLog()
+        self._budget = 0
+        self._pose: Pose | None = None
+
+    # ------------------------------------------------------------------ steps
+    def _fold(self, obs: Observation) -> None:
+        assert self.map is not None
+        t0 = time.perf_counter()
+        features, weight = None, 1.0
+        if self.extractor is not None and self.config.features:
+            features = extract_observation(self.extractor, obs)
+            if self.attention is not None:
+                _, weight = self.attention.step(features.image_feature, self.targets)
+        self.map.update(obs, features, weight)
+        self.log.map_ms.append((time.perf_counter() - t0) * 1000.0)
+        self.log.path.append((obs.pose.x, obs.pose.z))
+        self._pose = obs.pose
+        cell_area = self.map.grid.resolution**2
+        self.log.explored_m2.append(float(self.map.explored.sum()) * cell_area)
+        if self.picture_every and self.log.steps % self.picture_every == 0:
+            self.log.pictures.append(self.picture())
+
+    def _act(self, action: str) -> Observation:
+        obs = self.env.step(action)
+        self.log.steps += 1
+        if not obs.last_action_success and action.startswith("Move"):
+            self.log.collisions += 1
+            self.navigator.on_collision(obs.pose, action)
+        self._fold(obs)
+        return obs
+
+    def _look_around(self, obs: Observation) -> Observation:
+        self.log.look_arounds += 1
+        for action in look_around_actions(start_horizon=obs.pose.horizon):
+            if self.log.steps >= self._budget:
+                break
+            obs = self._act(action)
+        return obs
+
+    # --------------------------------------------------------------- frontiers
+    def _update_frontiers(self, fallback: bool = False) -> list[Frontier]:
+        """This step's frontiers; ``fallback`` lowers the size threshold (see ``run``)."""
+        assert self.map is not None
+        t0 = time.perf_counter()
+        m = self.map
+        if fallback and self.fallback_fraction:
+            base = self.min_frontier_cells if self.min_frontier_cells is not None else paper_min_area(m.grid.resolution)
+            found = extract_frontiers(m.explored, m.occupancy, m.grid, min_cells=base * self.fallback_fraction)
+            frontiers = self.tracker.assign(found, m.grid)
+        else:
+            frontiers = self.tracker.update(m.explored, m.occupancy, m.grid)
+        if self.config.features and self.map.feature_dim:
+            frontiers, _ = frontier_tokens(frontiers, self.map.explored, self.map.features_at,
+                                           self.map.feature_dim, seed=self.seed)
+        self.log.frontier_ms.append((time.perf_counter() - t0) * 1000.0)
+        self.frontiers = frontiers
+        return frontiers
+
+    def _goal_points(self, navgrid: NavGrid, frontier: Frontier) -> np.ndarray:
+        """Passable lattice points on or next to the frontier cells."""
+        x, z = self.map.grid.to_world(frontier.cells[:, 0], frontier.cells[:, 1])  # type: ignore[union-attr]
+        pts = np.unique(np.stack([np.round(x / STEP) * STEP, np.round(z / STEP) * STEP], axis=1), axis=0)
+        keep = [navgrid.is_passable(px, pz) for px, pz in pts]
+        return pts[np.asarray(keep, bool)] if len(pts) else pts
+
+    def _choose(self, obs: Observation, frontiers: Sequence[Frontier]) -> tuple[Frontier, np.ndarray] | None:
+        """The frontier with the cheapest path from the agent (ties: the larger one)."""
+        assert self.map is not None
+        t0 = time.perf_counter()
+        navgrid = self.navigator.apply_memory(NavGrid.from_map(self.map.occupancy, self.map.explored, self.map.grid))
+        cost = path_cost_field(navgrid, (obs.pose.x, obs.pose.z))
+        best: tuple[float, int, Frontier, np.ndarray] | None = None
+        for f in frontiers:
+            goals = self._goal_points(navgrid, f)
+            costs = [cost[ij] for ij in (navgrid.index(px, pz) for px, pz in goals) if ij is not None]
+            finite = [c for c in costs if np.isfinite(c)]
+            if not finite or min(finite) < 1:  # standing on it already: looking did not clear it
+                continue
+            key = (min(finite), -f.size)
+            if best is None or key < (best[0], best[1]):
+                best = (key[0], key[1], f, goals)
+        self.log.plan_ms.append((time.perf_counter() - t0) * 1000.0)
+        return None if best is None else (best[2], best[3])
+
+    # ------------------------------------------------------------------- run
+    def run(self, obs: Observation, max_steps: int = 300, log: Callable[[str], None] | None = None) -> ExplorationLog:
+        """Explore from the current observation for at most ``max_steps`` actions."""
+        self._budget = max_steps
+        feature_dim = self.extractor.dim if self.extractor is not None and self.config.features else 0
+        self.map = SemanticMap.for_start(obs.pose, self.config, feature_dim)
+        if self.attention is not None:
+            self.attention.reset()
+        self._fold(obs)
+        obs = self._look_around(obs)
+        attempts: dict[int, int] = {}
+        while self.log.steps < max_steps:
+            # a frontier still there after two walks to it is out of reach of our eyes: drop it
+            frontiers = [f for f in self._update_frontiers() if attempts.get(f.id, 0) < 2]
+            if not frontiers:
+                # The paper's threshold (150 cells at 5 cm, about 2.4 m of border) drops a
+                # doorway seen head-on; before giving up, look for smaller frontiers.
+                frontiers = [f for f in self._update_frontiers(fallback=True) if attempts.get(f.id, 0) < 2]
+            if not frontiers:
+                self.log.stop_reason = "no frontiers left"
+                break
+            choice = self._choose(obs, frontiers)
+            if choice is None:
+                self.log.stop_reason = "no reachable frontier"
+                break
+            frontier, goals = choice
+            attempts[frontier.id] = attempts.get(frontier.id, 0) + 1
+            self.log.frontier_goals.append(frontier.id)
+            if log:
+                log(f"  step {self.log.steps:4d}: frontier {frontier.label} (id {frontier.id}, {frontier.size} cells) "
+                    f"at ({frontier.centroid_xz[0]:.2f}, {frontier.centroid_xz[1]:.2f}); "
+                    f"explored {self.log.explored_m2[-1]:.1f} m²")
+            obs = self._walk(obs, goals)
+            obs = self._look_around(obs)
+        else:
+            self.log.stop_reason = "step budget spent"
+        return self.log
+
+    def _walk(self, obs: Observation, goals: np.ndarray) -> Observation:
+        assert self.map is not None
+        navgrid = NavGrid.from_map(self.map.occupancy, self.map.explored, self.map.grid)
+        if not self.navigator.plan(navgrid, obs.pose, goals):
+            return obs
+        since_check = 0
+        while self.log.steps < self._budget:
+            action = self.navigator.next_action(obs.pose)
+            if action is None:
+                break
+            obs = self._act(action)
+            since_check += 1
+            if not obs.last_action_success or since_check >= REPLAN_EVERY:
+                since_check = 0
+                fresh = NavGrid.from_map(self.map.occupancy, self.map.explored, self.map.grid)
+                if (not obs.last_action_success or self.navigator.replan_needed(fresh)) and not self.navigator.plan(
+                    fresh, obs.pose, goals
+                ):
+                    break
+        return obs
+
+    # --------------------------------------------------------------- pictures
+    def picture(self, scale: int = 2) -> np.ndarray:
+        """The agent's map as it stands: explored, obstacles, classes, frontiers, path, objects."""
+        assert self.map is not None and self._pose is not None
+        p = self._pose
+        return render_map(
+            self.map.explored, self.map.occupancy, self.map.grid,
+            category=self.map.category, class_names=self.map.class_names,
+            frontiers=self.frontiers, agent_pose=(p.x, p.z, p.yaw), path=self.log.path,
+            known_objects=self.map.known_objects(), scale=scale,
+        )
