@@ -546,3 +546,104 @@ def test_astar_and_navgrid_are_fast_on_a_house_sized_map() -> None:
     )
     assert build < 0.5
     assert max(times) < 0.05
+
+
+def python_astar(ng: NavGrid, s: tuple[int, int], g: tuple[int, int], penalty: float = 0.1) -> int:
+    """The same A* in pure Python (heapq), for the timing comparison; returns the path's point count."""
+    nz, nx = ng.shape
+    cost = ng.step_cost(penalty)
+    free = ng.passable.copy()
+    free[s] = True
+
+    def h(i: int, j: int) -> int:
+        return abs(i - g[0]) + abs(j - g[1])
+
+    dist = {s: 0.0}
+    parent: dict[tuple[int, int], tuple[int, int] | None] = {s: None}
+    pq = [(float(h(*s)), h(*s), 0, s)]
+    closed: set[tuple[int, int]] = set()
+    seq = 1
+    while pq:
+        _, _, _, u = heapq.heappop(pq)
+        if u in closed:
+            continue
+        closed.add(u)
+        if u == g:
+            n = 1
+            while parent[u] is not None:
+                u = parent[u]  # type: ignore[assignment]
+                n += 1
+            return n
+        for di, dj in DIRS:
+            v = (u[0] + di, u[1] + dj)
+            if 0 <= v[0] < nz and 0 <= v[1] < nx and free[v] and v not in closed:
+                nd = dist[u] + cost[v]
+                if nd < dist.get(v, math.inf):
+                    dist[v] = nd
+                    parent[v] = u
+                    heapq.heappush(pq, (nd + h(*v), h(*v), seq, v))
+                    seq += 1
+    return 0
+
+
+def csgraph_path(ng: NavGrid, s: tuple[int, int], g: tuple[int, int], penalty: float = 0.1) -> int:
+    """scipy.sparse.csgraph Dijkstra, graph rebuilt per call (the lattice changes with every map update)."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    nz, nx = ng.shape
+    cost = ng.step_cost(penalty).ravel()
+    free = ng.passable.copy()
+    free[s] = True
+    free = free.ravel()
+    idx = np.arange(nz * nx).reshape(nz, nx)
+    src, dst = [], []
+    for a, b in ((idx[:-1, :], idx[1:, :]), (idx[:, :-1], idx[:, 1:])):
+        a, b = a.ravel(), b.ravel()
+        m = free[a] & free[b]
+        src += [a[m], b[m]]
+        dst += [b[m], a[m]]
+    r, c = np.concatenate(src), np.concatenate(dst)
+    graph = csr_matrix((cost[c], (r, c)), shape=(nz * nx, nz * nx))
+    d, pred = dijkstra(graph, indices=s[0] * nx + s[1], return_predecessors=True)
+    k = g[0] * nx + g[1]
+    if not np.isfinite(d[k]):
+        return 0
+    n = 1
+    while pred[k] >= 0:
+        k = pred[k]
+        n += 1
+    return n
+
+
+@pytest.mark.slow
+def test_astar_backends_timing() -> None:
+    """numba A* vs the same A* in pure Python vs scipy csgraph, on the 640 x 640 map (printed)."""
+    grid, occ = house_sized_map()
+    ng = NavGrid.from_map(occ, np.ones(grid.shape, dtype=bool), grid)
+    free = np.argwhere(ng.passable)
+    rng = np.random.default_rng(1)
+    pairs = [
+        (tuple(free[rng.integers(len(free))]), tuple(free[rng.integers(len(free))]))
+        for _ in range(100)
+    ]
+    astar(ng, ng.point(*pairs[0][0]), ng.point(*pairs[0][1]))
+    times: dict[str, list[float]] = {"numba": [], "python": [], "csgraph": []}
+    for s, g in pairs:
+        t = time.perf_counter()
+        n = len(astar(ng, ng.point(*s), ng.point(*g)))
+        times["numba"].append(time.perf_counter() - t)
+        t = time.perf_counter()
+        assert python_astar(ng, s, g) == n
+        times["python"].append(time.perf_counter() - t)
+        t = time.perf_counter()
+        assert csgraph_path(ng, s, g) == n
+        times["csgraph"].append(time.perf_counter() - t)
+    print()
+    for name, ts in times.items():
+        ms = 1000 * np.asarray(ts)
+        print(
+            f"{name:8s} median {np.median(ms):.2f} ms, p90 {np.quantile(ms, 0.9):.2f} ms, max {ms.max():.2f} ms"
+        )
+    assert np.median(times["numba"]) < np.median(times["python"])
+    assert np.median(times["numba"]) < np.median(times["csgraph"])
