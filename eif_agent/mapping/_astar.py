@@ -1,13 +1,13 @@
 """Compiled best-first search on the 0.25 m navigation lattice (A* and Dijkstra).
 
 Why a numba kernel and not ``heapq`` or ``scipy.sparse.csgraph``: the agent
-re-plans after every map update, on a lattice of up to ~17k points (a 32 m
+re-plans after every map update, on a lattice of up to ~16k points (a 32 m
 map). Measured on that lattice (docs/mapping-navigation.md), the kernel is
-about two orders of magnitude faster than the same A* in pure Python and
-well ahead of csgraph's Dijkstra, which must also rebuild a sparse graph per
-call because the lattice changes with every map update. The kernel touches only
-flat arrays, so it compiles once (``cache=True``) and has no Python objects in
-the loop.
+4-5x faster than the same A* in pure Python in the median case and ~30x in
+the worst (an unreachable goal), and ~5x faster than csgraph's Dijkstra,
+which must also rebuild a sparse graph per call because the lattice changes
+with every map update. The kernel touches only flat arrays, so it compiles
+once (``cache=True``) and has no Python objects in the loop.
 
 Lattice conventions (shared with :mod:`eif_agent.mapping.navigation`): point
 ``(i, j)`` is flat index ``i * nx + j``; ``i`` grows along +z and ``j`` along

@@ -252,11 +252,8 @@ def test_plan_interaction_actions_reach_the_pose() -> None:
         plan.pose.yaw,
         plan.pose.horizon,
     )
-    assert (
-        plan.actions[-len(horizon_actions(0.0, plan.pose.horizon)) :]
-        == horizon_actions(0.0, plan.pose.horizon)
-        or plan.pose.horizon == 0.0
-    )
+    look = horizon_actions(0.0, plan.pose.horizon)
+    assert plan.actions[len(plan.actions) - len(look) :] == look
 
 
 # ----------------------------------------------------------- simulator: ground-truth map
