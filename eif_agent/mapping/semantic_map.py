@@ -139,6 +139,9 @@ class SemanticMap:
         self.explored = np.zeros(shape, bool)
         self.floor_seen = np.zeros(shape, bool)
         self.category = np.full(shape, -1, np.int16)
+        # top of what was seen in each cell (metres; 0 = floor or nothing): the pose search
+        # uses it to tell a low table it can look over from a wall it cannot
+        self.height = np.zeros(shape, np.float32)
         self.class_names: list[str] = []
         self._class_index: dict[str, int] = {}
         self.feature_index = np.full(shape, -1, np.int32)
@@ -339,6 +342,7 @@ class SemanticMap:
         self.occupancy_score.flat[uniq] = score.astype(np.int8)
         self.occupancy.flat[uniq] = score > 0
         self.category.flat[uniq[miss & (score <= 0)]] = -1  # the object left, by the same evidence
+        self._update_height(uniq, local, y, miss & (score <= 0))
 
         # --- (cell, instance) groups of object points
         obj_idx = np.flatnonzero(obj)
@@ -480,6 +484,23 @@ class SemanticMap:
         return rows
 
     # ------------------------------------------------------ checkpoints
+    def _update_height(self, uniq: np.ndarray, local: np.ndarray, y: np.ndarray, cleared: np.ndarray) -> None:
+        """Per touched cell, the highest point seen (kept as a running max; cleared with the obstacle).
+
+        Heights are binned at 5 cm and the top bin found with one bincount over
+        (cell, bin), which is several times cheaper than ``np.maximum.at``.
+        """
+        step = 0.05
+        nbins = int(self.config.max_height_m / step) + 2
+        ybin = np.clip((y / step).astype(np.int32), 0, nbins - 1)
+        counts = np.bincount(local * nbins + ybin, minlength=uniq.size * nbins).reshape(uniq.size, nbins)
+        top_bin = nbins - 1 - np.argmax(counts[:, ::-1] > 0, axis=1)
+        top = ((top_bin + 1) * step).astype(np.float32)
+        current = self.height.flat[uniq]
+        new = np.maximum(current, top)
+        new[cleared] = 0.0
+        self.height.flat[uniq] = new
+
     def state_dict(self) -> dict[str, Any]:
         """Everything needed to resume the map: numpy arrays plus JSON-safe fields."""
         return {
@@ -491,6 +512,7 @@ class SemanticMap:
             "explored": self.explored.copy(),
             "floor_seen": self.floor_seen.copy(),
             "category": self.category.copy(),
+            "height": self.height.copy(),
             "class_names": list(self.class_names),
             "features": self._features[: self.n_feature_rows].copy(),
             "feature_scale": self._scale[: self.n_feature_rows].copy(),
@@ -508,6 +530,8 @@ class SemanticMap:
         m.explored[:] = state["explored"]
         m.floor_seen[:] = state["floor_seen"]
         m.category[:] = state["category"]
+        if "height" in state:
+            m.height[:] = state["height"]
         m.class_names = list(state["class_names"])
         m._class_index = {name: i for i, name in enumerate(m.class_names)}
         feats = np.asarray(state["features"])

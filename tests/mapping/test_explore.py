@@ -92,3 +92,23 @@ def test_exploration_is_deterministic() -> None:
         return FrontierExplorer(env).run(obs, max_steps=120).path
 
     assert run() == run()
+
+
+def test_height_layer_tracks_furniture_tops() -> None:
+    house = generate_house(2, "large")
+    env = HouseEnv(width=160, height=160)
+    obs = env.reset(house)
+    m = SemanticMap.for_start(obs.pose, MapConfig(features=False))
+    m.update(obs)
+    for action in look_around_actions():
+        m.update(env.step(action))
+    checked = 0
+    for o in house.objects:
+        if o.parent_id is None and o.object_type in ("Sofa", "CoffeeTable", "DiningTable", "Bed", "TVStand", "Dresser"):
+            r, c = m.grid.to_cell(o.x, o.z)
+            if m.explored[r, c] and m.height[r, c] > 0:
+                checked += 1
+                x, z = m.grid.to_world(r, c)
+                tallest = max(p.top for p in house.objects if p.contains_xz(float(x), float(z), margin=0.05))
+                assert 0.1 <= m.height[r, c] <= tallest + 0.06  # 5 cm bins
+    assert checked >= 1
