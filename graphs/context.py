@@ -1,0 +1,31 @@
+"""The runtime context: the heavy objects of one run, handed to every node.
+
+LangGraph passes it as ``graph.invoke(state, context=AgentContext(...))``;
+nodes read it from ``runtime.context``. It is not checkpointed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+
+@dataclass
+class Limits:
+    """When a run gives up. Defaults follow the paper's code (§2.1 of the spec) where it has one."""
+
+    max_actions: int = 600  # low-level simulator actions (ALFRED allows 1000)
+    max_failures: int = 15  # failed tool calls (the paper stops after 15 API failures)
+    max_planner_calls: int = 40  # planner rounds (the paper stops after 30 iterations of planner+controller)
+    max_controller_calls: int = 300
+
+
+@dataclass
+class AgentContext:
+    """``session``: an :class:`eif_agent.tools.session.AgentSession`; ``planner`` / ``controller``:
+    objects with the :mod:`eif_agent.models.base` protocols."""
+
+    session: Any
+    planner: Any
+    controller: Any
+    limits: Limits = field(default_factory=Limits)
