@@ -1,0 +1,179 @@
+"""The small tables of household common sense the offline models use, each entry with its reason.
+
+A language model carries this knowledge implicitly; the offline backends
+need it written down. Every table is deliberately small and documented in
+``docs/models.md``; none was fitted to the benchmark (whose instructions are
+used only to *measure* the parser).
+
+- :data:`COMMONSENSE`: abstract goals ("I'm thirsty", "make breakfast") →
+  concrete subgoals. An instruction is matched to an entry by sentence
+  embedding against the entry's example phrases (written for this table).
+- :data:`CATEGORY_NOUNS`: words that name a kind of thing, not a catalog
+  type ("fruit", "a drink") → the catalog types that are one.
+- :data:`EQUIVALENTS`: which seen object serves the same use when the named
+  one is absent (the paper's substitution, e.g. a Mug for a Cup).
+- :data:`STORAGE`: which closed receptacles usually hide which objects
+  (food in a Fridge, cutlery in a Drawer); used only together with the
+  catalog's ``receives`` relation, so it never proposes a container the
+  simulator would refuse.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+FOOD = ("Apple", "Bread", "Egg", "Lettuce", "Potato", "Tomato")
+DRINKWARE = ("Mug", "Cup", "Bottle", "WineBottle")
+EATING_SURFACES = ("DiningTable", "CounterTop", "CoffeeTable")
+
+
+@dataclass(frozen=True)
+class CommonsenseEntry:
+    """One abstract goal: example phrases to match, the subgoals it means, and why."""
+
+    phrases: tuple[str, ...]
+    subgoals: tuple[dict[str, Any], ...]
+    why: str
+
+
+#: Abstract goal → concrete subgoals (fields of :class:`~eif_agent.models.goal.Goal`).
+#: Candidates are in preference order; the planner grounds the first one seen.
+COMMONSENSE: dict[str, CommonsenseEntry] = {
+    "drink": CommonsenseEntry(
+        phrases=("I am thirsty", "I need something to drink", "get me a drink", "pour me a glass of water",
+                 "I would like a cup of coffee", "serve a beverage"),
+        subgoals=({"task_type": "pick_and_place_simple", "object_candidates": list(DRINKWARE),
+                   "parent_candidates": list(EATING_SURFACES)},),
+        why="a drink needs a vessel people drink from (the catalog's fillable, pickupable types minus pots "
+            "and kettles), brought to where people sit and eat",
+    ),
+    "breakfast": CommonsenseEntry(
+        phrases=("make breakfast", "prepare a morning meal", "I want eggs for breakfast",
+                 "cook something for breakfast"),
+        subgoals=({"task_type": "pick_heat_then_place_in_recep", "object_candidates": ["Egg", "Bread", "Potato"],
+                   "parent_candidates": list(EATING_SURFACES)},),
+        why="a cooked breakfast is a heated egg or bread served on the table; heating is the one cooking "
+            "action the simulator has (the Microwave)",
+    ),
+    "snack": CommonsenseEntry(
+        phrases=("I am hungry", "I want something to eat", "get me a snack", "bring me some food"),
+        subgoals=({"task_type": "pick_and_place_simple", "object_candidates": ["Apple", "Bread", "Tomato", "Egg"],
+                   "parent_candidates": list(EATING_SURFACES)},),
+        why="hunger is met by food that can be eaten as it is, brought to the table",
+    ),
+    "meal": CommonsenseEntry(
+        phrases=("cook dinner", "prepare a hot meal", "make lunch", "cook some food", "warm up some food"),
+        subgoals=({"task_type": "pick_heat_then_place_in_recep", "object_candidates": ["Potato", "Egg", "Tomato",
+                   "Bread"], "parent_candidates": list(EATING_SURFACES)},),
+        why="a hot meal is heated food on the table",
+    ),
+    "salad": CommonsenseEntry(
+        phrases=("make a salad", "prepare a salad", "chop some greens", "cut vegetables for a salad"),
+        subgoals=({"task_type": "pick_and_place_simple", "object_candidates": ["Lettuce", "Tomato", "Potato"],
+                   "parent_candidates": ["DiningTable", "CounterTop"], "sliced": True},),
+        why="a salad is sliced vegetables on a table; Lettuce and Tomato are the catalog's salad vegetables",
+    ),
+    "tidy": CommonsenseEntry(
+        phrases=("tidy up the room", "clean up the mess", "put things away", "organize the items lying around"),
+        subgoals=({"task_type": "pick_and_place_simple", "object_candidates": ["Book", "RemoteControl", "Pencil",
+                   "Pen", "CellPhone", "KeyChain", "CreditCard", "Watch"],
+                   "parent_candidates": ["Box", "Drawer", "Shelf", "ShelvingUnit"]},),
+        why="tidying moves small loose items into a container; these are the small items ALFRED's Box and "
+            "Drawer accept",
+    ),
+    "dishes": CommonsenseEntry(
+        phrases=("wash the dishes", "clean the plates", "do the washing up", "rinse the cups"),
+        subgoals=({"task_type": "pick_clean_then_place_in_recep", "object_candidates": ["Plate", "Bowl", "Mug",
+                   "Cup"], "parent_candidates": ["CounterTop", "DiningTable"]},),
+        why="dishes are the dirtyable tableware (catalog: Bowl, Cup, Mug, Plate); washed in the sink and set "
+            "down on the counter",
+    ),
+    "light": CommonsenseEntry(
+        phrases=("it is too dark in here", "turn on a light", "I cannot see anything", "light up the room"),
+        subgoals=({"task_type": "abstract", "toggle_candidates": ["FloorLamp", "DeskLamp"],
+                   "toggle_when": "before"},),
+        why="darkness is fixed by switching a lamp on",
+    ),
+}
+
+#: Words naming a kind of thing → catalog types of that kind (preference order).
+CATEGORY_NOUNS: dict[str, tuple[str, ...]] = {
+    "fruit": ("Apple", "Tomato"),
+    "vegetable": ("Lettuce", "Tomato", "Potato"),
+    "veggie": ("Lettuce", "Tomato", "Potato"),
+    "food": FOOD,
+    "ingredient": FOOD,
+    "produce": ("Apple", "Tomato", "Lettuce", "Potato"),
+    "drink": DRINKWARE,
+    "beverage": DRINKWARE,
+    "dishes": ("Plate", "Bowl", "Mug", "Cup"),
+    "tableware": ("Plate", "Bowl", "Cup", "Fork", "Spoon"),
+    "crockery": ("Plate", "Bowl", "Mug", "Cup"),
+    "cutlery": ("Fork", "Spoon", "Knife", "ButterKnife"),
+    "silverware": ("Fork", "Spoon", "Knife", "ButterKnife"),
+    "utensil": ("Fork", "Spoon", "Knife", "Spatula", "Ladle"),
+}
+
+#: Class → classes that serve the same use, best first. Reasons (docs/models.md): same vessel use
+#: (drinkware, bowls/plates, pots/pans), same surface use (tables, counters, stands), same
+#: tool use (knives, lamps, writing tools, paper goods, cloths).
+EQUIVALENTS: dict[str, tuple[str, ...]] = {
+    "Cup": ("Mug", "Bottle", "Bowl"),
+    "Mug": ("Cup", "Bowl"),
+    "Bottle": ("WineBottle", "Cup", "Mug"),
+    "WineBottle": ("Bottle",),
+    "Plate": ("Bowl",),
+    "Bowl": ("Plate", "Pot"),
+    "Pot": ("Pan", "Bowl"),
+    "Pan": ("Pot",),
+    "Knife": ("ButterKnife",),
+    "ButterKnife": ("Knife",),
+    "Fork": ("Spoon",),
+    "Spoon": ("Fork", "Ladle"),
+    "DeskLamp": ("FloorLamp",),
+    "FloorLamp": ("DeskLamp",),
+    "DiningTable": ("CounterTop", "CoffeeTable", "SideTable", "Desk"),
+    "CoffeeTable": ("SideTable", "DiningTable"),
+    "SideTable": ("CoffeeTable", "Desk", "Dresser", "DiningTable"),
+    "CounterTop": ("DiningTable", "SideTable"),
+    "Desk": ("DiningTable", "SideTable"),
+    "Dresser": ("SideTable", "Desk", "ShelvingUnit"),
+    "TVStand": ("SideTable", "Dresser", "CoffeeTable"),
+    "Shelf": ("ShelvingUnit",),
+    "ShelvingUnit": ("Shelf",),
+    "Sofa": ("ArmChair", "Bed"),
+    "ArmChair": ("Sofa", "Chair"),
+    "Chair": ("Stool", "ArmChair"),
+    "Stool": ("Chair",),
+    "Drawer": ("Cabinet",),
+    "Cabinet": ("Drawer",),
+    "Sink": ("SinkBasin",),
+    "SinkBasin": ("Sink",),
+    "SoapBar": ("SoapBottle",),
+    "SoapBottle": ("SoapBar",),
+    "TissueBox": ("PaperTowelRoll", "ToiletPaper"),
+    "ToiletPaper": ("PaperTowelRoll", "TissueBox"),
+    "PaperTowelRoll": ("TissueBox", "ToiletPaper"),
+    "Cloth": ("HandTowel", "Towel", "DishSponge"),
+    "DishSponge": ("Cloth",),
+    "HandTowel": ("Towel", "Cloth"),
+    "Towel": ("HandTowel", "Cloth"),
+    "Pen": ("Pencil",),
+    "Pencil": ("Pen",),
+    "Book": ("Newspaper",),
+    "Newspaper": ("Book",),
+}
+
+#: Openable receptacle → objects it usually hides (intersected with the catalog's ``receives``).
+STORAGE: dict[str, frozenset[str]] = {
+    "Fridge": frozenset({*FOOD, "WineBottle", "Bottle"}),
+    "Cabinet": frozenset({"Bowl", "Cup", "Mug", "Plate", "Pot", "Pan", "Kettle", "WineBottle", "SoapBottle",
+                          "SprayBottle", "DishSponge", "TissueBox", "ToiletPaper", "Vase", "Candle"}),
+    "Drawer": frozenset({"Knife", "ButterKnife", "Fork", "Spoon", "Spatula", "Ladle", "Pen", "Pencil",
+                         "KeyChain", "CreditCard", "CD", "Watch", "CellPhone", "RemoteControl", "Cloth",
+                         "SaltShaker", "PepperShaker", "SoapBar", "HandTowel"}),
+    "Box": frozenset({"KeyChain", "CreditCard", "CellPhone", "CD", "Watch", "Pen", "Pencil", "Candle", "Book"}),
+    "Safe": frozenset({"CreditCard", "KeyChain", "Watch", "CellPhone", "CD"}),
+    "LaundryHamper": frozenset({"Cloth", "Towel"}),
+}

@@ -1,0 +1,156 @@
+"""Grounding a goal role ("the Cup to carry", "the table to put it on") in the agent's map.
+
+Three cases, in order (the paper's claim is the third):
+
+1. **Seen**: some class the role accepts is on the map → the nearest such
+   object's handle (handles already given to another object role are
+   skipped, so "two apples" means two different apples).
+2. **Not seen yet** while the house is still being explored → the class
+   itself; the controller explores for it.
+3. **Known absent** (``MapView.exploration_done()``, or the planner's
+   patience is spent) → a *substitute*: a seen object that serves the same
+   use, first from :data:`~eif_agent.models.commonsense.EQUIVALENTS` (a Mug
+   for a Cup, a SideTable for a CoffeeTable), else the seen class nearest
+   in the sentence encoder's space with cosine ≥ :data:`SUBSTITUTE_THRESHOLD`.
+   Either way the stand-in must afford the role (pickupable to carry, a
+   receptacle that accepts the carried type to put on, a knife to slice, a
+   switch to toggle), because similar words are not always similar uses:
+   "coffee table" is nearer "coffee machine" (0.68) than "side table" (0.59).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+from eif_agent.envs.house.catalog import default_catalog
+from eif_agent.errors import UnknownObjectTypeError
+from eif_agent.models.base import KnownObjectView, MapView, Substitution
+from eif_agent.models.commonsense import EQUIVALENTS
+from eif_agent.models.embeddings import class_vectors
+
+#: Cosine a seen class needs to the wanted one to substitute for it when the table has no entry.
+SUBSTITUTE_THRESHOLD = 0.6
+
+RoleKind = Literal["object", "receptacle", "appliance", "tool", "toggle"]
+
+
+@dataclass(frozen=True)
+class Role:
+    """One thing a plan needs: the classes that would do (best first) and what it must afford.
+
+    ``holds`` names the object role a receptacle must accept (the parent of
+    "put the apple on the table" must receive whatever the apple role became).
+    """
+
+    name: str
+    classes: tuple[str, ...]
+    kind: RoleKind
+    holds: str | None = None
+
+
+@dataclass(frozen=True)
+class Grounding:
+    """A role resolved: a handle when seen (or substituted), else a class to explore for."""
+
+    value: str
+    object_type: str
+    known: bool
+    substitution: Substitution | None = None
+    alternatives: tuple[str, ...] = ()
+
+
+def type_of(value: str, view: MapView) -> str:
+    """The class behind a handle (or the value itself when it is a class)."""
+    obj = view.get(value)
+    return obj.object_type if obj is not None else value
+
+
+def _affords(cls: str, role: Role, carried: str | None) -> bool:
+    """Whether objects of ``cls`` can play ``role`` (see module docstring)."""
+    try:
+        spec = default_catalog().get(cls)
+    except UnknownObjectTypeError:
+        return False
+    if role.kind == "object":
+        return spec.pickupable
+    if role.kind == "receptacle":
+        return spec.receptacle and (carried is None or spec.accepts(carried) or carried not in default_catalog())
+    if role.kind == "tool":
+        return "Knife" in cls
+    if role.kind == "toggle":
+        return spec.toggleable
+    return False  # appliances: heat is a Microwave, cooling a Fridge; no stand-in counts
+
+
+def ground(
+    role: Role,
+    view: MapView,
+    bound: Mapping[str, str],
+    *,
+    absent: bool,
+    embedder: Any | None = None,
+    object_roles: Sequence[str] = (),
+) -> Grounding:
+    """Resolve ``role`` against ``view`` (see module docstring).
+
+    ``bound`` holds the groundings already made (from the done steps); a
+    bound role stays bound. ``absent`` says an unseen class may be
+    replaced. ``object_roles`` are the other carried roles, whose handles
+    this one must not reuse.
+    """
+    if role.name in bound:
+        value = bound[role.name]
+        return Grounding(value, type_of(value, view), view.get(value) is not None or value == view.held)
+    exclude = [bound[r] for r in object_roles if r in bound and r != role.name] if role.kind == "object" else []
+    carried = type_of(bound[role.holds], view) if role.holds and role.holds in bound else None
+    if role.kind == "object" and view.held and view.held not in exclude:
+        held_type = type_of(view.held, view)
+        if held_type in role.classes:
+            return Grounding(view.held, held_type, True)
+    for cls in role.classes:
+        found = [o for o in view.of_type(cls, exclude) if _fits(o, role, carried)]
+        if found:
+            return Grounding(found[0].handle, found[0].object_type, True, alternatives=role.classes)
+    if not absent:
+        return Grounding(role.classes[0], role.classes[0], False, alternatives=role.classes[1:])
+    sub = substitute(role, view, exclude, carried, embedder)
+    if sub is not None:
+        return Grounding(sub.used, sub.used_type, True, substitution=sub)
+    return Grounding(role.classes[0], role.classes[0], False, alternatives=role.classes[1:])
+
+
+def _fits(obj: KnownObjectView, role: Role, carried: str | None) -> bool:
+    """A seen instance of a wanted class still has to accept what is carried (receptacle roles)."""
+    if role.kind != "receptacle" or carried is None:
+        return True
+    return _affords(obj.object_type, role, carried)
+
+
+def substitute(
+    role: Role, view: MapView, exclude: Sequence[str], carried: str | None, embedder: Any | None
+) -> Substitution | None:
+    """A seen object that serves the role's use, by the equivalence table, then by embedding."""
+    wanted = role.classes[0]
+    for want in role.classes:
+        for eq in EQUIVALENTS.get(want, ()):
+            found = [o for o in view.of_type(eq, exclude) if _affords(o.object_type, role, carried)]
+            if found:
+                return Substitution(wanted=wanted, used=found[0].handle, used_type=found[0].object_type,
+                                    reason=f"equivalence table: a {eq} serves the use of a {want}")
+    if embedder is None or role.kind == "appliance":
+        return None
+    seen = [c for c in view.classes() if c not in role.classes and _affords(c, role, carried)
+            and view.of_type(c, exclude)]
+    if not seen:
+        return None
+    vecs = class_vectors(embedder, [*role.classes, *seen])
+    wanted_v, seen_v = vecs[: len(role.classes)], vecs[len(role.classes):]
+    sims = (seen_v @ wanted_v.T).max(axis=1)
+    best = int(sims.argmax())
+    if float(sims[best]) < SUBSTITUTE_THRESHOLD:
+        return None
+    obj = view.of_type(seen[best], exclude)[0]
+    return Substitution(wanted=wanted, used=obj.handle, used_type=obj.object_type,
+                        reason=f"embedding similarity {float(sims[best]):.2f} to {wanted}")

@@ -1,0 +1,275 @@
+"""The offline low-level controller: a plan step → one action, from the map view alone.
+
+The paper's controller (paper-code-spec §4.3) answers "<step> and where to
+go?" with a frontier letter, or with "I will <Action> the <Target> so I need
+stay there". This backend decides the same thing by rule:
+
+- **Target on the map**: walk to it (``navigate``) until it is in reach
+  (``MapView.reachable``: the caller's ``in_reach``, else
+  :data:`~eif_agent.models.base.DEFAULT_REACH_M`), then interact. A step
+  that is several simulator actions is a small sub-plan walked one action
+  per call (ALFRED's expansions, thor-alfred-spec §1.4): heat = open the
+  Microwave, put, close, toggle on, toggle off, open, pick up, close; cool =
+  open the Fridge, put, close, open, pick up, close; clean = put in the
+  SinkBasin, faucet on, faucet off, pick up; a put into a closed openable
+  opens it first.
+- **Target not on the map**: first look inside a seen, never-opened
+  receptacle that usually keeps that kind of thing (catalog ``receives`` ∩
+  :data:`~eif_agent.models.commonsense.STORAGE`: an Egg in the Fridge, a
+  Fork in a Drawer), else explore the frontier with the best
+  ``relevance − DISTANCE_WEIGHT · distance_m``, where relevance is the
+  cosine between the frontier's mean map token and the target's text
+  embedding in context (:meth:`OfflineController.query_vectors`; the map's
+  features come from the same encoder, so the space is shared). With nothing left to open or explore it says ``done`` with
+  the reason.
+
+Progress through a sub-plan is the only state: the controller advances when
+the caller reports (``MapView.last_action_success``) that the action it
+asked for succeeded, retries it when it failed, and moves past a failed
+open/close/toggle after :data:`STATE_RETRIES` tries (the receptacle was
+probably already in that state). Call :meth:`OfflineController.act` once per
+executed action. It never sees simulator ground truth: only the step, the
+frontiers and the :class:`~eif_agent.models.base.MapView`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from eif_agent.envs.house.catalog import default_catalog
+from eif_agent.models.base import (
+    DEFAULT_REACH_M,
+    Action,
+    KnownObjectView,
+    MapView,
+    PlanStep,
+    handle_class,
+    is_handle,
+)
+from eif_agent.models.commonsense import STORAGE
+from eif_agent.models.embeddings import class_vectors, default_embedder, mean_token
+from eif_agent.models.grounding import type_of
+
+#: Relevance (cosine) traded for one metre of extra walking when choosing a frontier.
+DISTANCE_WEIGHT = 0.03
+#: Failed open/close/toggle attempts after which the sub-plan moves on.
+STATE_RETRIES = 2
+_STATE_ACTIONS = frozenset({"open", "close", "toggle_on", "toggle_off"})
+
+SubAction = tuple[str, str | None]
+
+
+def subplan(step: PlanStep, view: MapView) -> list[SubAction]:
+    """The simulator-level actions of one step, as (kind, target handle or class)."""
+    t, r = step.target, step.receptacle
+    cat = default_catalog()
+    if step.action == "heat":
+        return [("open", r), ("put", r), ("close", r), ("toggle_on", r), ("toggle_off", r), ("open", r),
+                ("pickup", t), ("close", r)]
+    if step.action == "cool":
+        return [("open", r), ("put", r), ("close", r), ("open", r), ("pickup", t), ("close", r)]
+    if step.action == "clean":
+        faucet = _faucet_near(r, view)
+        taps = [("toggle_on", faucet), ("toggle_off", faucet)] if faucet else []
+        return [("put", r), *taps, ("pickup", t)]
+    if step.action == "put":
+        kind = type_of(r, view) if r else ""
+        opens = kind in cat and cat.get(kind).openable
+        return [("open", r), ("put", r)] if opens else [("put", r)]
+    return [(step.action, t)]
+
+
+def _faucet_near(basin: str | None, view: MapView) -> str | None:
+    """The known Faucet nearest the basin: the water that cleans it (none seen: the put alone counts, §2.3)."""
+    taps = view.of_type("Faucet")
+    b = view.get(basin)
+    if not taps:
+        return None
+    if b is None:
+        return taps[0].handle
+    return min(taps, key=lambda f: ((f.x - b.x) ** 2 + (f.z - b.z) ** 2, f.handle)).handle
+
+
+class OfflineController:
+    """Rule-based :class:`~eif_agent.models.base.Controller` (see module docstring). Deterministic."""
+
+    def __init__(self, *, embedder: Any | None = None, reach_m: float = DEFAULT_REACH_M,
+                 distance_weight: float = DISTANCE_WEIGHT, use_embeddings: bool = True) -> None:
+        self.embedder = embedder
+        self.reach_m = reach_m
+        self.distance_weight = distance_weight
+        self.use_embeddings = use_embeddings
+        self._key: tuple[Any, ...] | None = None
+        self._index = 0
+        self._pending: int | None = None
+        self._failures = 0
+        self._queries: dict[str, np.ndarray] = {}
+
+    def reset(self) -> None:
+        """Forget sub-plan progress (a new episode)."""
+        self._key, self._index, self._pending, self._failures = None, 0, None, 0
+
+    # --------------------------------------------------------------- main
+    def act(self, step: PlanStep, frontiers: Sequence[Any], map_view: MapView) -> Action:
+        """One action for ``step`` (see module docstring)."""
+        if step.done or step.action == "done":
+            return Action(kind="done", reason="the plan is complete", completes_step=True)
+        self._advance(step, map_view)
+        plan = subplan(step, map_view)
+        while self._index < len(plan) and plan[self._index][0] == "open" and self._is_open(plan[self._index][1],
+                                                                                           map_view):
+            self._index += 1  # already open: nothing to do
+        if self._index >= len(plan):
+            self._index = len(plan) - 1  # the caller keeps asking: repeat the last action
+        kind, target = plan[self._index]
+        final = self._index == len(plan) - 1
+        obj = self._resolve(target, map_view, step)
+        if obj is None:
+            holder = self._resolve(step.receptacle, map_view, step)
+            if is_handle(target) and holder is not None and kind != "navigate":
+                # the object sits in the appliance, out of the map's sight: act where it was put
+                if not map_view.reachable(holder.handle, self.reach_m):
+                    return Action(kind="navigate", target=holder.handle, reason=f"walk back to {holder.handle}")
+                return self._interact(kind, str(target), final, step, map_view)
+            return self._search(handle_class(target or ""), step.alternatives, frontiers, map_view)
+        if kind == "navigate":
+            done = map_view.reachable(obj.handle, self.reach_m)
+            return Action(kind="navigate", target=obj.handle, completes_step=True,
+                          reason=f"{obj.handle} is on the map" + (" and already within reach" if done else ""))
+        if not map_view.reachable(obj.handle, self.reach_m):
+            return Action(kind="navigate", target=obj.handle, reason=f"walk within reach of {obj.handle} to {kind}")
+        return self._interact(kind, obj.handle, final, step, map_view)
+
+    def _interact(self, kind: str, target: str, final: bool, step: PlanStep, view: MapView) -> Action:
+        self._pending = self._index
+        what = f" ({step.action} {step.target}, {self._index + 1}/{len(subplan(step, view))})" \
+            if step.action in ("heat", "cool", "clean", "put") else ""
+        return Action(kind=kind, target=target, completes_step=final,  # type: ignore[arg-type]
+                      reason=f"{target} is within reach{what}")
+
+    def _advance(self, step: PlanStep, view: MapView) -> None:
+        """Move along the sub-plan according to the last action's reported result."""
+        key = (step.index, step.text, step.action, step.target, step.receptacle)
+        if key != self._key:
+            self._key, self._index, self._pending, self._failures = key, 0, None, 0
+            return
+        if self._pending is None:
+            return
+        plan = subplan(step, view)
+        kind = plan[min(self._pending, len(plan) - 1)][0]
+        if view.last_action_success is False:
+            self._failures += 1
+            if kind in _STATE_ACTIONS and self._failures >= STATE_RETRIES:
+                self._index, self._failures = self._pending + 1, 0
+        else:
+            self._index, self._failures = self._pending + 1, 0
+        self._pending = None
+
+    # ---------------------------------------------------------- grounding
+    @staticmethod
+    def _is_open(target: str | None, view: MapView) -> bool:
+        obj = view.get(target)
+        return target in view.opened or (obj is not None and obj.is_open is True)
+
+    def _resolve(self, target: str | None, view: MapView, step: PlanStep) -> KnownObjectView | None:
+        """The known object a step value names: the handle itself, else the nearest of the class."""
+        if target is None:
+            return None
+        obj = view.get(target)
+        if obj is not None:
+            return obj
+        for cls in (target, *step.alternatives) if target == step.target else (target,):
+            found = view.of_type(cls)
+            if found:
+                return found[0]
+        return None
+
+    def _embedder(self) -> Any | None:
+        return (self.embedder or default_embedder()) if self.use_embeddings else None
+
+    # ------------------------------------------------------------- search
+    def hidden_in(self, target: str, alternatives: Sequence[str], view: MapView) -> KnownObjectView | None:
+        """The nearest seen, never-opened receptacle that usually keeps ``target`` (see module docstring)."""
+        cat = default_catalog()
+        wanted = {c for c in (target, *alternatives) if c}
+        best = []
+        for o in view.known_objects:
+            spec = cat.get(o.object_type) if o.object_type in cat else None
+            if spec is None or not spec.openable or not spec.receptacle:
+                continue
+            if o.handle in view.searched or o.handle in view.opened:
+                continue
+            if wanted & set(spec.receives) & STORAGE.get(spec.name, frozenset()):
+                best.append(o)
+        return min(best, key=lambda o: (o.distance_m, o.handle)) if best else None
+
+    def query_vectors(self, classes: Sequence[str]) -> np.ndarray:
+        """(n, D) search queries: each class *in context* — its embedding plus the mean embedding of the
+        receptacles the catalog lets it rest in (ALFRED's table), normalised.
+
+        Why context: a frontier's tokens describe what lies near it (a fridge, a
+        counter), rarely the target itself (that would already be on the map).
+        With MiniLM, "egg" alone is nearer a bed-pillow-dresser frontier (0.46)
+        than a fridge-counter-microwave one (0.39); egg-in-context reverses it
+        (0.61 vs 0.70), and likewise puts soap by the sink and a pillow by the bed.
+        """
+        emb = self._embedder()
+        out = []
+        for c in classes:
+            if c not in self._queries:
+                places = default_catalog().receptacles_for(c) if c in default_catalog() else []
+                vecs = class_vectors(emb, [c, *places])  # one encoder call
+                own, ctx = vecs[0], vecs[1:].mean(axis=0) if places else np.zeros_like(vecs[0])
+                q = own + (ctx / max(float(np.linalg.norm(ctx)), 1e-8) if places else ctx)
+                self._queries[c] = (q / max(float(np.linalg.norm(q)), 1e-8)).astype(np.float32)
+            out.append(self._queries[c])
+        return np.stack(out)
+
+    def frontier_scores(self, classes: Sequence[str], frontiers: Sequence[Any], view: MapView) -> dict[int, float]:
+        """``relevance − w · distance`` per frontier id (see module docstring).
+
+        A frontier without tokens gets the mean relevance of those with
+        tokens (or the caller's ``FrontierView.relevance``): no evidence
+        either way, so only its distance should count.
+        """
+        views = {f.id: f for f in view.frontiers}
+        emb = self._embedder()
+        rel: dict[int, float] = {}
+        if emb is not None and classes:
+            target = self.query_vectors(classes)
+            for f in frontiers:
+                m = mean_token(getattr(f, "tokens", np.zeros((0, 0))))
+                if m is not None and m.shape[0] == target.shape[1]:
+                    rel[int(f.id)] = float((target @ m).max())
+        ids = list(dict.fromkeys([*(int(f.id) for f in frontiers), *views]))
+        for i in ids:
+            if i not in rel and i in views and views[i].relevance is not None:
+                rel[i] = float(views[i].relevance)  # type: ignore[arg-type]
+        neutral = float(np.mean(list(rel.values()))) if rel else 0.0
+        out = {}
+        for i in ids:
+            if i in views:
+                dist = views[i].distance_m
+            else:
+                f = next(f for f in frontiers if int(f.id) == i)
+                dist = float(f.distance_m) if getattr(f, "distance_m", None) is not None else 0.0
+            out[i] = rel.get(i, neutral) - self.distance_weight * dist
+        return out
+
+    def _search(self, target: str, alternatives: Sequence[str], frontiers: Sequence[Any], view: MapView) -> Action:
+        """Find an unseen target: open where it is usually kept, else explore the best frontier."""
+        box = self.hidden_in(target, alternatives, view)
+        if box is not None:
+            why = f"{target} is not on the map; a {box.object_type} often keeps one"
+            if view.reachable(box.handle, self.reach_m):
+                return Action(kind="open", target=box.handle, reason=why)
+            return Action(kind="navigate", target=box.handle, reason=why + "; walk to it first")
+        scores = self.frontier_scores([c for c in (target, *alternatives) if c], frontiers, view)
+        if scores:
+            best = max(scores, key=lambda i: (scores[i], -i))
+            return Action(kind="explore", frontier_id=best,
+                          reason=f"{target} is not on the map; frontier {best} scores {scores[best]:.3f}")
+        return Action(kind="done", reason=f"no {target} on the map, nothing left to open or explore")

@@ -1,0 +1,141 @@
+"""The offline controller: relevance-guided exploration, looking inside receptacles, acting in reach."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from eif_agent.mapping.frontiers import Frontier
+from eif_agent.models.base import FrontierView, KnownObjectView, MapView, PlanStep
+from eif_agent.models.offline_controller import OfflineController
+
+
+@pytest.fixture()
+def controller(embedder) -> OfflineController:
+    return OfflineController(embedder=embedder)
+
+
+def obj(handle: str, d: float, **kw) -> KnownObjectView:
+    return KnownObjectView(handle=handle, object_type=handle.rsplit("_", 1)[0], x=0.0, z=0.0, distance_m=d, **kw)
+
+
+def frontier(fid: int, tokens: np.ndarray) -> Frontier:
+    return Frontier(id=fid, label="AB"[fid], centroid_xz=(float(fid), 0.0), centroid_cell=(0, fid),
+                    cells=np.zeros((1, 2), np.int64), size=60, tokens=tokens)
+
+
+def tokens_of(embedder, classes: list[str], n: int = 32) -> np.ndarray:
+    """Map tokens as the map stores them: class features of what lies there, plus empty (zero) cells."""
+    feats = embedder.class_embeddings(classes)
+    rows = np.concatenate([np.repeat(feats, n // (2 * len(classes)), axis=0), np.zeros((n // 2, feats.shape[1]))])
+    return rows.astype(np.float32)
+
+
+def step(action: str, target: str | None = None, receptacle: str | None = None, index: int = 1) -> PlanStep:
+    return PlanStep(index=index, text=f"Step {index}. {action} {target}", action=action, target=target,  # type: ignore[arg-type]
+                    receptacle=receptacle)
+
+
+def test_explores_the_frontier_whose_tokens_match_the_target(controller: OfflineController, embedder) -> None:
+    bedroom = frontier(0, tokens_of(embedder, ["Bed", "Pillow", "Dresser"]))
+    kitchen = frontier(1, tokens_of(embedder, ["Fridge", "CounterTop", "Microwave"]))
+    views = [FrontierView(id=0, label="A", centroid_xz=(0, 0), size=60, distance_m=3.0),
+             FrontierView(id=1, label="B", centroid_xz=(1, 0), size=60, distance_m=5.0)]
+    mv = MapView(frontiers=views, step=1)
+    act = controller.act(step("navigate", "Egg"), [bedroom, kitchen], mv)
+    assert (act.kind, act.frontier_id) == ("explore", 1)
+    act = controller.act(step("navigate", "Pillow"), [bedroom, kitchen], mv)
+    assert (act.kind, act.frontier_id) == ("explore", 0)
+    scores = controller.frontier_scores(["Egg"], [bedroom, kitchen], mv)
+    assert scores[1] > scores[0]
+
+
+def test_without_tokens_the_nearer_frontier_wins(controller: OfflineController) -> None:
+    views = [FrontierView(id=4, label="A", centroid_xz=(0, 0), size=60, distance_m=7.0),
+             FrontierView(id=9, label="B", centroid_xz=(1, 0), size=60, distance_m=2.0)]
+    act = controller.act(step("navigate", "Egg"), [], MapView(frontiers=views, step=1))
+    assert (act.kind, act.frontier_id) == ("explore", 9)
+
+
+def test_opens_a_closed_fridge_when_looking_for_an_egg(controller: OfflineController) -> None:
+    views = [FrontierView(id=0, label="A", centroid_xz=(0, 0), size=60, distance_m=1.0)]
+    far = MapView(known_objects=[obj("Fridge_1", 3.0, is_open=False), obj("Drawer_1", 1.0, is_open=False)],
+                  frontiers=views, step=1)
+    act = controller.act(step("navigate", "Egg"), [], far)
+    assert (act.kind, act.target) == ("navigate", "Fridge_1")  # not the drawer: eggs are not kept there
+    near = far.model_copy(update={"known_objects": [obj("Fridge_1", 0.8, is_open=False)]})
+    act = controller.act(step("navigate", "Egg"), [], near)
+    assert (act.kind, act.target) == ("open", "Fridge_1") and "Egg" in act.reason
+    searched = near.model_copy(update={"searched": ["Fridge_1"]})
+    assert controller.act(step("navigate", "Egg"), [], searched).kind == "explore"
+
+
+def test_acts_when_the_object_is_known_and_in_reach(controller: OfflineController) -> None:
+    s = step("pickup", "Apple_1")
+    act = controller.act(s, [], MapView(known_objects=[obj("Apple_1", 3.0)]))
+    assert (act.kind, act.target, act.completes_step) == ("navigate", "Apple_1", False)
+    act = controller.act(s, [], MapView(known_objects=[obj("Apple_1", 0.6)]))
+    assert (act.kind, act.target, act.completes_step) == ("pickup", "Apple_1", True)
+    told = MapView(known_objects=[obj("Apple_1", 0.6)], in_reach=[])  # the caller's word beats distance
+    assert controller.act(step("pickup", "Apple_1", index=2), [], told).kind == "navigate"
+
+
+def test_a_class_target_resolves_to_the_nearest_known_instance(controller: OfflineController) -> None:
+    mv = MapView(known_objects=[obj("Apple_1", 4.0), obj("Apple_2", 2.0)])
+    act = controller.act(step("navigate", "Apple"), [], mv)
+    assert (act.kind, act.target, act.completes_step) == ("navigate", "Apple_2", True)
+
+
+def test_heat_walks_the_alfred_expansion(controller: OfflineController) -> None:
+    s = step("heat", "Potato_1", "Microwave_1")
+    mv = MapView(known_objects=[obj("Microwave_1", 0.7, is_open=False)], held="Potato_1")
+    kinds = []
+    for _ in range(8):
+        act = controller.act(s, [], mv)
+        kinds.append((act.kind, act.target, act.completes_step))
+        opened = ["Microwave_1"] if act.kind == "open" else ([] if act.kind == "close" else mv.opened)
+        mv = mv.model_copy(update={"last_action_success": True, "opened": opened})
+    assert kinds == [("open", "Microwave_1", False), ("put", "Microwave_1", False), ("close", "Microwave_1", False),
+                     ("toggle_on", "Microwave_1", False), ("toggle_off", "Microwave_1", False),
+                     ("open", "Microwave_1", False), ("pickup", "Potato_1", False), ("close", "Microwave_1", True)]
+
+
+def test_a_failed_action_is_retried(controller: OfflineController) -> None:
+    s = step("cool", "Apple_1", "Fridge_1")
+    mv = MapView(known_objects=[obj("Fridge_1", 0.7)], opened=["Fridge_1"], held="Apple_1")
+    assert controller.act(s, [], mv).kind == "put"  # already open: straight to the put
+    failed = mv.model_copy(update={"last_action_success": False})
+    assert controller.act(s, [], failed).kind == "put"
+    assert controller.act(s, [], failed.model_copy(update={"last_action_success": True})).kind == "close"
+
+
+def test_put_into_a_closed_fridge_opens_it_first(controller: OfflineController) -> None:
+    s = step("put", "Egg_1", "Fridge_1")
+    mv = MapView(known_objects=[obj("Fridge_1", 0.9, is_open=False)], held="Egg_1")
+    assert controller.act(s, [], mv).kind == "open"
+    mv = mv.model_copy(update={"opened": ["Fridge_1"], "last_action_success": True})
+    act = controller.act(s, [], mv)
+    assert (act.kind, act.target, act.completes_step) == ("put", "Fridge_1", True)
+
+
+def test_clean_toggles_the_faucet_by_the_basin(controller: OfflineController) -> None:
+    s = step("clean", "Mug_1", "SinkBasin_1")
+    mv = MapView(known_objects=[obj("SinkBasin_1", 0.5), obj("Faucet_1", 0.6)], held="Mug_1",
+                 last_action_success=True)
+    kinds = [controller.act(s, [], mv).kind for _ in range(4)]
+    assert kinds == ["put", "toggle_on", "toggle_off", "pickup"]
+
+
+def test_done_and_nothing_left(controller: OfflineController) -> None:
+    assert controller.act(PlanStep(index=5, text="Step 5. Task completed.", action="done", done=True), [],
+                          MapView()).kind == "done"
+    act = controller.act(step("navigate", "Egg"), [], MapView(step=4))
+    assert act.kind == "done" and "nothing left" in act.reason
+
+
+def test_deterministic(embedder) -> None:
+    fs = [frontier(0, tokens_of(embedder, ["Sofa"])), frontier(1, tokens_of(embedder, ["Sink"]))]
+    views = [FrontierView(id=i, label="AB"[i], centroid_xz=(0, 0), size=9, distance_m=2.0) for i in (0, 1)]
+    mv = MapView(frontiers=views, step=2)
+    a = [OfflineController(embedder=embedder).act(step("navigate", "SoapBar"), fs, mv) for _ in range(2)]
+    assert a[0] == a[1] and a[0].model_dump_json() == a[1].model_dump_json()

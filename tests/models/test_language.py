@@ -1,0 +1,151 @@
+"""Instruction parsing: every task type in phrasings written for these tests, names, abstract goals."""
+
+from __future__ import annotations
+
+import pytest
+
+from eif_agent.models.goal import Goal, classify
+from eif_agent.models.language import COMMONSENSE_THRESHOLD, match_commonsense, parse_instruction
+from eif_agent.models.names import find_mentions, singular, tokenize
+
+
+def parse(text: str, embedder) -> Goal:
+    return parse_instruction(text, embedder=embedder)
+
+
+# ------------------------------------------------------------------ names
+def test_tokenize_splits_camel_case_and_reduces_plurals() -> None:
+    assert tokenize("Put the SprayBottle on the TVStand.") == ["put", "the", "spray", "bottle", "on", "the", "tv",
+                                                              "stand", "."]
+    assert [singular(w) for w in ("tomatoes", "knives", "boxes", "dishes", "glasses")] == [
+        "tomato", "knife", "box", "dishes", "glass"]  # "dishes" is a category noun in its own right
+
+
+def test_names_resolve_through_aliases_and_keep_ambiguity() -> None:
+    mentions = find_mentions(tokenize("the fridge, the microwave oven, the kitchen counter and a table"))
+    assert [m.classes for m in mentions] == [
+        ("Fridge",), ("Microwave",), ("CounterTop",), ("DiningTable", "CoffeeTable", "SideTable")]
+
+
+def test_paraphrase_resolved_by_embedding_only_above_threshold(embedder) -> None:
+    mentions = find_mentions(tokenize("carry the novel to the couch"), embedder)
+    assert [(m.classes[0], m.source) for m in mentions] == [("Book", "embedding"), ("Sofa", "rules")]
+    # generic words never become a type, however near one they are
+    assert not find_mentions(tokenize("move the thing to the place"), embedder)
+
+
+# ------------------------------------------------------------ ALFRED types
+@pytest.mark.parametrize(
+    ("text", "task", "obj", "parent"),
+    [
+        ("Could you move a spoon onto the counter?", "pick_and_place_simple", "Spoon", "CounterTop"),
+        ("Leave the keys in the drawer", "pick_and_place_simple", "KeyChain", "Drawer"),
+        ("Microwave a potato and then leave it on the kitchen table", "pick_heat_then_place_in_recep",
+         "Potato", "DiningTable"),
+        ("Warm up some bread in the oven, then put it on the desk", "pick_heat_then_place_in_recep",
+         "Bread", "Desk"),
+        ("Chill the lettuce and set it on the countertop", "pick_cool_then_place_in_recep", "Lettuce",
+         "CounterTop"),
+        ("Put a cold tomato on the dining table", "pick_cool_then_place_in_recep", "Tomato", "DiningTable"),
+        ("Rinse off the fork and drop it in the drawer", "pick_clean_then_place_in_recep", "Fork", "Drawer"),
+        ("Scrub the pan and then store it in the cupboard", "pick_clean_then_place_in_recep", "Pan", "Cabinet"),
+    ],
+)
+def test_single_object_types(text: str, task: str, obj: str, parent: str, embedder) -> None:
+    g = parse(text, embedder)
+    assert (g.task_type, g.object_target, g.parent_target) == (task, obj, parent)
+
+
+def test_treatment_appliance_is_not_the_destination(embedder) -> None:
+    g = parse("Cook the egg in the microwave and then put it in the fridge", embedder)
+    assert (g.task_type, g.parent_target, g.treatments) == ("pick_heat_then_place_in_recep", "Fridge", ["heat"])
+    g = parse("Cool an apple in the fridge", embedder)
+    assert g.parent_target is None and g.treatments == ["cool"]
+
+
+def test_movable_receptacle(embedder) -> None:
+    for text in ("Drop the pencil into a mug, then carry the mug over to the desk",
+                 "Bring the pencil to the desk using a mug"):
+        g = parse(text, embedder)
+        assert (g.task_type, g.object_target, g.mrecep_target, g.parent_target) == (
+            "pick_and_place_with_movable_recep", "Pencil", "Mug", "Desk"), text
+
+
+def test_pick_two(embedder) -> None:
+    g = parse("Set two candles on the shelf", embedder)
+    assert g.task_type == "pick_two_obj_and_place"
+    assert [(u.object_target, u.parent_target) for u in g.units()] == [("Candle", "Shelf"), ("Candle", "Shelf")]
+    g = parse("Put the watch on the bed and the phone on the sofa", embedder)
+    assert [(u.object_target, u.parent_target) for u in g.units()] == [("Watch", "Bed"), ("CellPhone", "Sofa")]
+    g = parse("Pick up the cup and put the cup on the desk", embedder)  # the same cup, named twice
+    assert g.task_type == "pick_and_place_simple"
+
+
+def test_look_at_in_light(embedder) -> None:
+    g = parse("Hold the alarm clock and look at it by the light of the floor lamp", embedder)
+    assert (g.task_type, g.object_target, g.toggle_target, g.parent_target) == (
+        "look_at_obj_in_light", "AlarmClock", "FloorLamp", None)
+    g = parse("Examine a vase under the lamp", embedder)
+    assert g.task_type == "look_at_obj_in_light" and g.toggle_candidates == ["DeskLamp", "FloorLamp"]
+
+
+def test_sliced_and_its_order(embedder) -> None:
+    g = parse("Slice an apple and put a piece on the plate", embedder)
+    assert g.sliced and not g.slice_after_place and g.task_type == "pick_and_place_simple"
+    g = parse("Place the tomato on the counter and then cut it", embedder)
+    assert g.sliced and g.slice_after_place and g.task_type == "abstract"
+    assert parse("Cut the tomato after putting it on the counter", embedder).slice_after_place
+
+
+def test_composites_are_abstract_but_concrete(embedder) -> None:
+    g = parse("Wash a potato, then heat it and put it on the table", embedder)
+    assert g.task_type == "abstract" and g.treatments == ["clean", "heat"] and g.object_target == "Potato"
+    g = parse("Clean an object and cool it", embedder)  # "an object": whatever affords both
+    assert g.source == "affordance" and {"Apple", "Tomato"} <= set(g.object_candidates)
+    assert "Knife" not in g.object_candidates  # the Fridge does not take knives
+
+
+# --------------------------------------------------------------- abstract
+@pytest.mark.parametrize(
+    ("text", "key"),
+    [("I could really use something to drink", "drink"), ("Fix me a quick breakfast", "breakfast"),
+     ("I'm starving", "snack"), ("Please make dinner tonight", "meal"), ("Toss together a green salad", "salad"),
+     ("This living room is a mess, tidy it", "tidy"), ("Please wash up after dinner", "dishes"),
+     ("It is pitch dark here", "light")],
+)
+def test_abstract_goals_expand_through_commonsense(text: str, key: str, embedder) -> None:
+    g = parse(text, embedder)
+    assert g.task_type == "abstract" and g.commonsense_key == key and g.subgoals
+    assert not g.is_empty()
+
+
+def test_drink_expands_to_a_vessel_on_a_table_and_keeps_the_cue(embedder) -> None:
+    g = parse("I'm so thirsty", embedder)
+    (unit,) = g.units()
+    assert unit.object_candidates[:2] == ["Mug", "Cup"] and unit.parent_target == "DiningTable"
+    g = parse("Get me a cold drink", embedder)  # a kind of thing: rules + the entry's table
+    assert g.treatments == ["cool"] and "Mug" in g.object_candidates and g.parent_target == "DiningTable"
+
+
+def test_two_wishes_become_two_subgoals(embedder) -> None:
+    g = parse("Make me a snack and then switch on the television", embedder)
+    units = g.units()
+    assert units[0].commonsense_key == "snack" and units[-1].toggle_target == "Television"
+
+
+def test_commonsense_threshold_rejects_concrete_requests(embedder) -> None:
+    for text in ("Put the apple on the table", "Open the drawer", "Find the laptop"):
+        key, score = match_commonsense(text, embedder)
+        assert key is None and score < COMMONSENSE_THRESHOLD, (text, score)
+
+
+def test_rules_only_mode_needs_no_encoder() -> None:
+    g = parse_instruction("Heat the egg and put it on the counter", use_embeddings=False)
+    assert g.task_type == "pick_heat_then_place_in_recep"
+    assert parse_instruction("I am thirsty", use_embeddings=False).is_empty()
+
+
+def test_goal_is_json_safe_and_classify_is_stable(embedder) -> None:
+    g = parse("Put two apples on the table", embedder)
+    again = Goal.model_validate_json(g.model_dump_json())
+    assert again == g and classify(again) == g.task_type

@@ -1,0 +1,132 @@
+"""The offline planner: step sequences per task type, grounding in the map, substitution when absent."""
+
+from __future__ import annotations
+
+import pytest
+
+from eif_agent.models.base import FrontierView, KnownObjectView, MapView, PlanStep
+from eif_agent.models.offline_planner import OfflinePlanner
+
+
+@pytest.fixture(scope="module")
+def planner(embedder) -> OfflinePlanner:
+    return OfflinePlanner(embedder=embedder)
+
+
+def obj(handle: str, d: float = 2.0, x: float = 0.0, z: float = 0.0) -> KnownObjectView:
+    return KnownObjectView(handle=handle, object_type=handle.rsplit("_", 1)[0], x=x, z=z, distance_m=d)
+
+
+def view(*objects: KnownObjectView, exhausted: bool = False, frontier: bool = True) -> MapView:
+    fronts = [FrontierView(id=0, label="A", centroid_xz=(3.0, 3.0), size=40, distance_m=4.0)] if frontier else []
+    return MapView(known_objects=list(objects), frontiers=fronts, exhausted=exhausted, step=3)
+
+
+def run(planner: OfflinePlanner, text: str, mv: MapView) -> list[PlanStep]:
+    done: list[PlanStep] = []
+    for _ in range(40):
+        step = planner.next_step(text, done, mv)
+        if step.done:
+            return [*done, step]
+        done.append(step)
+    raise AssertionError("plan did not end")
+
+
+def texts(steps: list[PlanStep]) -> list[str]:
+    return [s.text.split(". ", 1)[1] for s in steps]
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("Move the tomato to the dining table",
+         ["Go to the Tomato", "Pick up the Tomato", "Go to the DiningTable", "Put the Tomato on the DiningTable"]),
+        ("Heat a potato and put it on the counter",
+         ["Go to the Potato", "Pick up the Potato", "Go to the Microwave", "Heat the Potato",
+          "Go to the CounterTop", "Put the Potato on the CounterTop"]),
+        ("Chill the apple and leave it on the desk",
+         ["Go to the Apple", "Pick up the Apple", "Go to the Fridge", "Cool the Apple", "Go to the Desk",
+          "Put the Apple on the Desk"]),
+        ("Wash the mug and put it in the cabinet",
+         ["Go to the Mug", "Pick up the Mug", "Go to the SinkBasin", "Clean the Mug", "Go to the Cabinet",
+          "Put the Mug in the Cabinet"]),
+        ("Put the pen in a mug and then move the mug to the desk",
+         ["Go to the Pen", "Pick up the Pen", "Go to the Mug", "Put the Pen in the Mug", "Pick up the Mug",
+          "Go to the Desk", "Put the Mug on the Desk"]),
+        ("Examine the book under the floor lamp",
+         ["Go to the Book", "Pick up the Book", "Go to the FloorLamp", "Turn on the FloorLamp"]),
+        ("Put two candles on the shelf",
+         ["Go to the Candle", "Pick up the Candle", "Go to the Shelf", "Put the Candle on the Shelf"] * 2),
+        ("Slice the bread and put it on the plate",
+         ["Go to the Knife", "Pick up the Knife", "Go to the Bread", "Slice the Bread", "Go to the CounterTop",
+          "Put the Knife on the CounterTop", "Go to the BreadSliced", "Pick up the BreadSliced", "Go to the Plate",
+          "Put the BreadSliced on the Plate"]),
+    ],
+)
+def test_step_sequences(planner: OfflinePlanner, text: str, expected: list[str]) -> None:
+    steps = run(planner, text, view())
+    assert texts(steps) == [*expected, "Task completed."]
+    assert [s.index for s in steps] == list(range(1, len(steps) + 1))
+    assert steps[0].text.startswith("Step 1. ") and steps[-1].action == "done" and steps[-1].done
+
+
+def test_abstract_goal_is_planned_through_its_subgoals(planner: OfflinePlanner) -> None:
+    steps = run(planner, "I'm thirsty", view())
+    assert texts(steps)[:2] == ["Go to the Mug", "Pick up the Mug"] and steps[0].alternatives[:1] == ["Cup"]
+
+
+def test_seen_objects_are_grounded_by_handle(planner: OfflinePlanner) -> None:
+    mv = view(obj("Tomato_1", 3.0), obj("Tomato_2", 1.0), obj("DiningTable_1", 4.0))
+    steps = run(planner, "Move the tomato to the dining table", mv)
+    assert [(s.action, s.target, s.receptacle) for s in steps[:4]] == [
+        ("navigate", "Tomato_2", None), ("pickup", "Tomato_2", None),
+        ("navigate", "DiningTable_1", None), ("put", "Tomato_2", "DiningTable_1")]
+    assert steps[0].bindings == {"object": "Tomato_2"}
+
+
+def test_unseen_class_is_kept_while_exploring(planner: OfflinePlanner) -> None:
+    step = planner.next_step("Put the mug on the sofa", [], view(obj("Cup_1")))
+    assert (step.target, step.substitution) == ("Mug", None)
+
+
+def test_substitutes_a_seen_object_when_the_named_one_is_absent(planner: OfflinePlanner) -> None:
+    mv = view(obj("Mug_1", 2.0), obj("DiningTable_1"), exhausted=True)
+    step = planner.next_step("Bring a cup to the dining table", [], mv)
+    assert step.target == "Mug_1" and step.substitution is not None
+    assert (step.substitution.wanted, step.substitution.used_type) == ("Cup", "Mug")
+    assert "no Cup found" in step.text and "Mug" in step.text
+    # the choice sticks: later steps read it back from the done steps
+    steps = run(planner, "Bring a cup to the dining table", mv)
+    assert steps[3].action == "put" and steps[3].target == "Mug_1"
+
+
+def test_receptacle_substitute_must_accept_the_object(planner: OfflinePlanner) -> None:
+    # no coffee table: a side table serves; a Toaster (seen, similar words? no) never would
+    mv = view(obj("Book_1", 1.0), obj("Toaster_1", 1.0), obj("SideTable_1", 5.0), frontier=False)
+    steps = run(planner, "Put the book on the coffee table", mv)
+    put = steps[3]
+    assert put.receptacle == "SideTable_1" and put.substitution.wanted == "CoffeeTable"
+
+
+def test_no_substitute_without_a_fitting_object(planner: OfflinePlanner) -> None:
+    mv = view(obj("Sofa_1"), exhausted=True)
+    step = planner.next_step("Heat the egg", [], mv)
+    assert step.target == "Egg" and step.substitution is None
+
+
+def test_pick_two_uses_two_different_objects(planner: OfflinePlanner) -> None:
+    mv = view(obj("Candle_1", 1.0), obj("Candle_2", 2.0), obj("Shelf_1"))
+    steps = run(planner, "Put two candles on the shelf", mv)
+    picked = [s.target for s in steps if s.action == "pickup"]
+    assert picked == ["Candle_1", "Candle_2"]
+
+
+def test_patience_turns_unseen_into_absent(embedder) -> None:
+    p = OfflinePlanner(embedder=embedder, patience=10)
+    mv = view(obj("Mug_1")).model_copy(update={"step": 12})
+    assert p.next_step("Fetch the cup", [], mv).target == "Mug_1"
+
+
+def test_plain_string_done_steps_are_accepted(planner: OfflinePlanner) -> None:
+    step = planner.next_step("Move the tomato to the dining table", ["Step 1. Go to the Tomato"], view())
+    assert step.index == 2 and step.action == "pickup"

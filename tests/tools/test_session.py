@@ -1,0 +1,224 @@
+"""The session primitives: map around the start, counted steps, frontiers, walking, interactions, traces."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from eif_agent.envs.base import Pose
+from eif_agent.mapping.objects import KnownObject
+from eif_agent.tools.session import (
+    AgentSession,
+    JsonlTrace,
+    SessionError,
+    infer_support,
+    json_safe,
+    redact,
+    side_free_fraction,
+)
+
+from .conftest import make_session
+
+
+def test_start_centres_the_map_and_maps_the_first_frame() -> None:
+    s, _ = make_session()
+    g = s.map.grid
+    cx, cz = g.x0 + g.cols * g.resolution / 2, g.z0 + g.rows * g.resolution / 2
+    assert (cx, cz) == pytest.approx((s.pose.x, s.pose.z))
+    assert s.map.visits == 1 and s.map.explored.any()
+    assert s.map.feature_dim == 64  # HashingTextFeatures
+    assert s.counters() == {"steps": 0, "failures": 0, "collisions": 0, "metres": 0.0}
+    bare, _ = make_session(features=False)
+    assert bare.map.feature_dim == 0 and not bare.map.config.features
+
+
+def test_step_counts_metres_collisions_and_records() -> None:
+    records: list[dict] = []
+    s, _ = make_session(trace=records.append)
+    s.look_around()
+    assert s.steps == len([r for r in records if r["event"] == "step"]) > 0
+    scan = s.steps
+    # walk straight until something blocks the way
+    for _ in range(40):
+        obs = s.step("MoveAhead")
+        if not obs.last_action_success:
+            break
+    assert s.collisions == 1 and s.failures == 1
+    assert s.metres == pytest.approx(0.25 * (s.steps - scan - 1))
+    assert s.navigator.blocked_points  # remembered for later plans
+    last = records[-1]
+    assert last["action"] == "MoveAhead" and last["success"] is False and last["error"]
+    json.dumps(records)
+
+
+def test_step_budget_is_enforced() -> None:
+    s, _ = make_session(max_steps=3)
+    with pytest.raises(SessionError) as e:
+        s.look_around()
+    assert e.value.kind == "budget" and s.steps == 3
+
+
+def test_frontiers_are_tracked_sorted_and_tokenised() -> None:
+    s, _ = make_session(0)
+    s.look_around()
+    fs = s.frontiers()
+    assert fs, "house 0's start room has doors"
+    assert [f.label for f in fs] == [chr(65 + i) for i in range(len(fs))]
+    assert [f.distance_m for f in fs] == sorted(f.distance_m for f in fs)
+    assert all(f.distance_m and f.distance_m > 0 for f in fs)
+    assert all(f.tokens.shape[1] == 64 and 0 < f.tokens.shape[0] <= 32 for f in fs)
+    assert [f.id for f in s.frontiers()] == [f.id for f in fs]  # stable ids when nothing moved
+    bare, _ = make_session(0, features=False)
+    bare.look_around()
+    assert all(f.tokens.size == 0 for f in bare.frontiers())
+
+
+def test_navigate_to_frontier_walks_and_looks_around() -> None:
+    s, _ = make_session(0)
+    s.look_around()
+    f = s.frontiers()[-1]
+    seen = len(s.map.known_objects())
+    res = s.navigate_to_frontier(f.id)
+    assert res.ok and res.steps > 10 and res.metres > 0
+    assert s.frontier_attempts[f.id] == 1
+    assert len(s.map.known_objects()) >= seen
+    with pytest.raises(SessionError) as e:
+        s.navigate_to_frontier(10_000)
+    assert e.value.kind == "bad_argument" and "list_frontiers" in e.value.hint
+
+
+def test_navigate_to_object_ends_facing_it_in_reach() -> None:
+    s, _ = make_session()
+    s.look_around()
+    sofa = s.map.find("Sofa")[0]
+    res = s.navigate_to_object(sofa.handle)
+    assert res.ok and res.in_view and res.distance_m is not None and res.distance_m <= 1.5
+    assert sofa.object_id in s.in_view()
+    assert s.pose.yaw % 90 == 0 and s.pose.horizon % 30 == 0
+    with pytest.raises(SessionError) as e:
+        s.navigate_to_object("Unicorn_1")
+    assert e.value.kind == "unknown_object"
+
+
+def test_interact_checks_what_the_agent_knows_first() -> None:
+    s, _ = make_session()
+    s.look_around()
+    steps = s.steps
+    with pytest.raises(SessionError) as e:
+        s.interact("put", s.map.find("Sofa")[0].handle)
+    assert "not holding anything" in e.value.message
+    with pytest.raises(SessionError) as e:
+        s.interact("juggle", "Sofa_1")
+    assert e.value.kind == "bad_argument"
+    far = max(s.map.known_objects(), key=lambda o: (o.x - s.pose.x) ** 2 + (o.z - s.pose.z) ** 2)
+    with pytest.raises(SessionError) as e:
+        s.interact("pickup", far.handle)
+    assert e.value.kind == "not_in_view" and "navigate_to_object" in e.value.hint
+    assert s.steps == steps  # doomed actions cost no step
+
+
+def test_pickup_updates_the_map_and_the_hand() -> None:
+    s, env = make_session()
+    s.look_around()
+    pillow = s.map.find("Pillow")[0]
+    s.navigate_to_object(pillow.handle)
+    res = s.interact("pickup", pillow.handle)
+    assert res.held == pillow.handle == s.held_handle
+    assert s.known(pillow.object_id) is None  # forgotten: it left its place
+    assert env.world.held == pillow.object_id  # (checked against ground truth in the test only)
+    with pytest.raises(SessionError) as e:
+        s.interact("pickup", s.map.find("Sofa")[0].handle)
+    assert "hand is full" in e.value.message
+
+
+def _known(oid: str, fp: tuple[float, float, float, float], y: tuple[float, float],
+           receptacle: str | None = None) -> KnownObject:
+    x0, z0, x1, z1 = fp
+    return KnownObject(oid, oid.split("|")[0], (x0 + x1) / 2, (z0 + z1) / 2, fp, y, 1, receptacle is not None, 100,
+                       handle=oid.split("|")[0] + "_1", receptacle_id=receptacle)
+
+
+def test_infer_support_from_map_boxes() -> None:
+    counter = _known("CounterTop|1", (0.0, 0.0, 2.0, 0.6), (0.0, 0.9))
+    bowl = _known("Bowl|1", (0.9, 0.2, 1.1, 0.4), (0.9, 1.0))
+    apple = _known("Apple|1", (0.95, 0.25, 1.05, 0.35), (0.92, 1.0))
+    mug = _known("Mug|1", (1.5, 0.2, 1.6, 0.3), (0.9, 1.0))
+    sofa = _known("Sofa|1", (3.0, 0.0, 5.0, 1.0), (0.0, 0.8))
+    fridge = _known("Fridge|1", (6.0, 0.0, 6.8, 0.8), (0.0, 1.8))
+    egg = _known("Egg|1", (6.3, 0.3, 6.4, 0.4), (0.5, 0.56), receptacle="Fridge|1")
+    tv = _known("Television|1", (3.5, 0.4, 4.5, 0.5), (0.8, 1.4))
+    painting = _known("Painting|1", (3.6, 0.45, 4.4, 0.5), (1.4, 2.0))
+    known = [counter, bowl, apple, mug, sofa, fridge, egg, tv, painting]
+    sup, s = infer_support(apple, known, {})
+    assert sup is bowl and s is not None and s.opening == "top"  # the smallest box under it
+    sup, s = infer_support(mug, known, {})
+    assert sup is counter and s is not None and s.opening is None
+    assert infer_support(sofa, known, {}) == (None, None)  # on the floor
+    sup, s = infer_support(egg, known, {"Fridge|1": 180.0})
+    assert sup is fridge and s is not None and s.opening == 180.0
+    assert infer_support(painting, known, {})[0] is None  # a television is no receptacle
+
+
+def test_side_free_fraction_points_away_from_walls() -> None:
+    s, _ = make_session()
+    s.look_around()
+    sofa = s.map.find("Sofa")[0]
+    fractions = {y: side_free_fraction(s.map, sofa.footprint, y) for y in (0.0, 90.0, 180.0, 270.0)}
+    assert max(fractions.values()) > 0.3 and min(fractions.values()) < max(fractions.values())
+
+
+def test_jsonl_trace_flushes_every_record_and_redacts_keys(tmp_path: Path) -> None:
+    path = tmp_path / "t" / "trace.jsonl"
+    trace = JsonlTrace(path)
+    s, _ = make_session(trace=trace)
+    s.record({"event": "note", "api_key": "sk-abcdefghijklmnop1234", "openai_api_key": "x",
+              "nested": {"Authorization": "Bearer y", "token_count": 3}, "value": "sk-abcdefghijklmnopqrst"})
+    s.step("RotateRight")
+    lines = [json.loads(line) for line in path.read_text().splitlines()]  # readable before close
+    assert [r["event"] for r in lines] == ["start", "note", "step"]
+    note = lines[1]
+    assert note["api_key"] == note["openai_api_key"] == note["nested"]["Authorization"] == "[redacted]"
+    assert note["value"] == "[redacted]" and note["nested"]["token_count"] == 3
+    assert "sk-" not in path.read_text()
+    trace.close()
+    trace({"event": "after close"})  # a closed trace drops records instead of crashing
+
+
+def test_json_safe_and_redact() -> None:
+    value = {"a": np.float32(1.5), "b": np.arange(3), "c": (1, 2), "d": {3, 1}, "e": float("nan"),
+             "p": Pose(1.0, 2.0, 90.0, 30.0), "n": None, "k": np.int64(7)}
+    out = json_safe(value)
+    assert out == {"a": 1.5, "b": [0, 1, 2], "c": [1, 2], "d": [1, 3], "e": None,
+                   "p": {"x": 1.0, "z": 2.0, "yaw": 90.0, "horizon": 30.0}, "n": None, "k": 7}
+    json.dumps(out)
+    assert redact({"password": "p", "list": [{"secret": 1}]}) == {"password": "[redacted]",
+                                                                  "list": [{"secret": "[redacted]"}]}
+
+
+def test_session_is_a_plain_object_graphs_can_hold() -> None:
+    s, _ = make_session()
+    assert isinstance(s, AgentSession)
+    assert s.targets == () and s.held is None
+    s.targets = ("Mug", "CoffeeMachine")  # set by whoever plans; used by the attention when present
+    s.step("RotateLeft")
+
+
+def test_attention_weights_follow_the_planners_targets() -> None:
+    from eif_agent.envs.house.env import HouseEnv
+    from eif_agent.envs.house.procedural import generate_house
+    from eif_agent.perception import HashingTextFeatures, RegionAttention
+
+    env = HouseEnv(96, 96)
+    feats = HashingTextFeatures()
+    attention = RegionAttention(feats)
+    s = AgentSession.start(env, env.reset(generate_house(3)), extractor=feats, attention=attention)
+    s.step("RotateRight")
+    assert attention.weights == []  # no plan step yet: plain fusion, no prompt to score against
+    s.targets = ("Sofa",)
+    s.look_around()
+    assert len(attention.weights) == s.steps - 1  # one weight per frame since the targets were set
+    assert all(0.0 <= w <= 1.0 for w in attention.weights)
+    assert s.map.n_feature_rows > 0

@@ -1,0 +1,856 @@
+"""One agent in one house: the heavy objects every tool (and the future graph) works through.
+
+An :class:`AgentSession` owns what must not travel in graph state: the
+environment, the :class:`~eif_agent.mapping.semantic_map.SemanticMap`, the
+feature extractor and region attention, the frontier tracker and the
+re-planning :class:`~eif_agent.mapping.navigation.Navigator`. Its primitive
+methods (:meth:`~AgentSession.step`, :meth:`~AgentSession.look_around`,
+:meth:`~AgentSession.frontiers`, :meth:`~AgentSession.navigate_to_frontier`,
+:meth:`~AgentSession.navigate_to_object`, :meth:`~AgentSession.interact`) are
+the only way the tools touch the world, so every action is counted, folded
+into the map and traced in one place.
+
+What the session reads is what an agent may read: ``rgb``, ``depth``,
+``instance``, ``segments`` (the detector stand-in), ``pose``, ``intrinsics``,
+``inventory`` and the action's success and error message. It never reads the
+environment's ground truth (the world, the house, an observation's
+``objects`` metadata, reachable positions); ``tests/tools`` checks that on
+the source and at run time.
+
+Failures a model can act on (an unknown object, no interaction pose, a
+closed fridge) raise :class:`SessionError`, whose text names the fix; the
+toolkit turns it into an error ``ToolMessage``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import time
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import IO, Any, Literal
+
+import numpy as np
+
+from eif_agent.envs.base import Env, Observation, Pose
+from eif_agent.envs.house.catalog import Catalog, default_catalog
+from eif_agent.errors import UnknownObjectTypeError
+from eif_agent.mapping.config import MapConfig
+from eif_agent.mapping.frontiers import (
+    Frontier,
+    FrontierTracker,
+    extract_frontiers,
+    frontier_tokens,
+    paper_min_area,
+    relabel,
+)
+from eif_agent.mapping.navigation import (
+    STEP,
+    NavGrid,
+    Navigator,
+    Point,
+    look_around_actions,
+    path_cost_field,
+)
+from eif_agent.mapping.objects import KnownObject
+from eif_agent.mapping.poses import InteractionPose, Support, plan_interaction
+from eif_agent.mapping.semantic_map import SemanticMap
+from eif_agent.perception.attention import RegionAttention
+from eif_agent.perception.base import FeatureExtractor, extract_observation
+
+#: Steps between checks that the planned path is still free on the map (as the explorer).
+REPLAN_EVERY = 4
+#: A frontier walked to this many times and still there is out of reach of our eyes.
+MAX_FRONTIER_ATTEMPTS = 2
+#: Share of the paper's frontier threshold tried when no frontier passes it (as the explorer).
+FALLBACK_FRACTION = 0.4
+#: Pose searches per navigate_to_object: the first from the map as it is, then re-aimed on arrival.
+POSE_ATTEMPTS = 3
+#: Steps one navigate call may take before it gives up.
+WALK_STEP_LIMIT = 300
+
+#: Interaction kind -> the environment's action name.
+INTERACTIONS: dict[str, str] = {
+    "pickup": "PickupObject",
+    "put": "PutObject",
+    "open": "OpenObject",
+    "close": "CloseObject",
+    "toggle_on": "ToggleObjectOn",
+    "toggle_off": "ToggleObjectOff",
+    "slice": "SliceObject",
+}
+
+_MOVES = frozenset({"MoveAhead", "MoveBack", "MoveLeft", "MoveRight"})
+_OBJECT_ID = re.compile(r"[A-Za-z]+\|[-+0-9.|A-Za-z_]+")
+_SECRET_KEY = re.compile(r"api[_-]?key|secret|password|passwd|authorization|access[_-]?token|auth[_-]?token",
+                         re.IGNORECASE)
+_SECRET_VALUE = re.compile(r"^(sk|pk|hf|lsv2)[-_][A-Za-z0-9_-]{12,}$")
+
+
+# ----------------------------------------------------------------------------- errors
+class SessionError(Exception):
+    """A failure the model can act on: what went wrong and what to do instead.
+
+    ``kind`` is a short machine tag (``unknown_object``, ``ambiguous``,
+    ``no_pose``, ``unreachable``, ``not_in_view``, ``action_failed``,
+    ``bad_argument``, ``budget``); ``details`` is JSON-safe data for the trace.
+    """
+
+    def __init__(self, message: str, *, hint: str = "", kind: str = "failed",
+                 details: Mapping[str, Any] | None = None) -> None:
+        self.message = message
+        self.hint = hint
+        self.kind = kind
+        self.details = dict(details or {})
+        super().__init__(message + (f"\nHint: {hint}" if hint else ""))
+
+
+# ----------------------------------------------------------------------------- traces
+TraceSink = Callable[[dict[str, Any]], None]
+
+
+def json_safe(value: Any) -> Any:
+    """``value`` with numpy scalars/arrays, tuples, sets and dataclass-free objects made JSON-native.
+
+    Why here: artifacts and trace records must survive ``json.dumps`` and a
+    LangGraph checkpointer (msgpack), and numpy floats are neither.
+    """
+    if value is None or isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    if isinstance(value, np.ndarray):
+        return json_safe(value.tolist())
+    if isinstance(value, Mapping):
+        return {str(k): json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, set, frozenset)):
+        items = sorted(value, key=str) if isinstance(value, (set, frozenset)) else value
+        return [json_safe(v) for v in items]
+    if isinstance(value, Pose):
+        return value.to_dict()
+    return str(value)
+
+
+def redact(record: Any) -> Any:
+    """Drop anything that looks like a credential, so a trace can be shared as it is."""
+    if isinstance(record, Mapping):
+        return {k: ("[redacted]" if _SECRET_KEY.search(str(k)) else redact(v)) for k, v in record.items()}
+    if isinstance(record, list):
+        return [redact(v) for v in record]
+    if isinstance(record, str) and _SECRET_VALUE.match(record):
+        return "[redacted]"
+    return record
+
+
+class JsonlTrace:
+    """A trace sink that appends one JSON line per record and flushes it at once.
+
+    Flushing every record means a crashed or killed episode still leaves a
+    readable trace up to its last action. Credentials are redacted (see
+    :func:`redact`). Use as a callable: ``session.trace = JsonlTrace(path)``.
+    """
+
+    def __init__(self, path: str | Path, mode: str = "a") -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._fh: IO[str] | None = self.path.open(mode, encoding="utf-8")
+
+    def __call__(self, record: dict[str, Any]) -> None:
+        if self._fh is None:
+            return
+        self._fh.write(json.dumps(redact(json_safe(record)), ensure_ascii=False) + "\n")
+        self._fh.flush()
+
+    def close(self) -> None:
+        if self._fh is not None:
+            self._fh.close()
+            self._fh = None
+
+    def __enter__(self) -> JsonlTrace:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+# ----------------------------------------------------------------------------- results
+@dataclass
+class NavResult:
+    """What one navigate call did, JSON-safe through :meth:`to_dict`."""
+
+    ok: bool
+    reason: str
+    steps: int = 0
+    metres: float = 0.0
+    collisions: int = 0
+    pose: Pose | None = None
+    target: str | None = None  # a handle or "frontier <id>"
+    in_view: bool | None = None
+    distance_m: float | None = None  # to the target's footprint, on the map
+    new_objects: list[str] = field(default_factory=list)  # handles first seen on the way
+
+    def to_dict(self) -> dict[str, Any]:
+        return json_safe({
+            "ok": self.ok, "reason": self.reason, "steps": self.steps, "metres": round(self.metres, 2),
+            "collisions": self.collisions, "pose": self.pose, "target": self.target,
+            "in_view": self.in_view,
+            "distance_m": None if self.distance_m is None else round(self.distance_m, 2),
+            "new_objects": self.new_objects,
+        })
+
+
+@dataclass
+class InteractResult:
+    """What one interaction did: the action, the handle, and what the map learnt from it."""
+
+    kind: str
+    action: str
+    handle: str
+    held: str | None
+    steps: int = 0
+    seen_inside: list[str] = field(default_factory=list)  # after open: handles seen inside
+    new_objects: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        return json_safe({
+            "ok": True, "kind": self.kind, "action": self.action, "object": self.handle, "held": self.held,
+            "steps": self.steps, "seen_inside": self.seen_inside, "new_objects": self.new_objects,
+        })
+
+
+# ----------------------------------------------------------------------------- geometry from the map
+def cardinal(yaw: float) -> str:
+    """The compass word for a grid yaw (0 = +z = "north" in our convention)."""
+    return ("north", "east", "south", "west")[int(round(yaw / 90.0)) % 4]
+
+
+def footprint_distance(obj: KnownObject, x: float, z: float) -> float:
+    """Horizontal distance from (x, z) to the nearest point of the object's seen footprint."""
+    x0, z0, x1, z1 = obj.footprint
+    dx = max(x0 - x, 0.0, x - x1)
+    dz = max(z0 - z, 0.0, z - z1)
+    return math.hypot(dx, dz)
+
+
+def opening_towards(rec: KnownObject, pose: Pose) -> float:
+    """The cardinal yaw from a receptacle's centre towards where the agent stands."""
+    yaw = math.degrees(math.atan2(pose.x - rec.x, pose.z - rec.z)) % 360.0
+    return float(int(round(yaw / 90.0)) % 4 * 90)
+
+
+def side_free_fraction(m: SemanticMap, fp: tuple[float, float, float, float], yaw: float,
+                       near: float = 0.2, far: float = 0.8) -> float:
+    """Share of seen free floor in a band ``near``..``far`` m outside one side of a footprint.
+
+    Why: a fridge or cabinet stands with its back to a wall and opens into
+    the room, so the side with free floor in front of it is where its open
+    face most likely looks (the map has no facing; this is the evidence).
+    """
+    x0, z0, x1, z1 = fp
+    k = int(round(yaw / 90.0)) % 4
+    box = ((x0, z1 + near, x1, z1 + far), (x1 + near, z0, x1 + far, z1),
+           (x0, z0 - far, x1, z0 - near), (x0 - far, z0, x0 - near, z1))[k]
+    g = m.grid
+    r0, c0 = g.to_cell(box[0], box[1])
+    r1, c1 = g.to_cell(box[2], box[3])
+    ra, rb = max(int(min(r0, r1)), 0), min(int(max(r0, r1)) + 1, g.rows)
+    ca, cb = max(int(min(c0, c1)), 0), min(int(max(c0, c1)) + 1, g.cols)
+    if ra >= rb or ca >= cb:
+        return 0.0
+    return float(m.free[ra:rb, ca:cb].mean())
+
+
+def infer_support(
+    target: KnownObject,
+    known: Iterable[KnownObject],
+    openings: Mapping[str, float],
+    catalog: Catalog | None = None,
+) -> tuple[KnownObject | None, Support | None]:
+    """What the target rests on or in, judged from the map's object boxes alone.
+
+    An object inside an opened receptacle rests in it (the map knows which);
+    otherwise the support is the smallest seen object whose footprint
+    contains the target's centre and whose height range reaches the target's
+    bottom (a bowl before the counter under it). Floor objects have none.
+    Its opening follows the catalog's affordances: open-topped containers
+    ("top"), opened receptacles (``openings``: the yaw of the open face the
+    session judged when it opened them), or surfaces (None).
+    """
+    catalog = catalog or default_catalog()
+    objs = {o.object_id: o for o in known}
+    if target.receptacle_id is not None and target.receptacle_id in objs:
+        rec = objs[target.receptacle_id]
+        opening: float | str | None = openings.get(rec.object_id, "top")
+        return rec, Support(rec.footprint, rec.y_range, opening)
+    y0 = target.y_range[0]
+    if y0 < 0.05:
+        return None, None
+    best: tuple[float, KnownObject] | None = None
+    m = 0.05
+    for o in objs.values():
+        if o.object_id == target.object_id or not _is_receptacle(catalog, o.object_type):
+            continue
+        x0, z0, x1, z1 = o.footprint
+        if not (x0 - m <= target.x <= x1 + m and z0 - m <= target.z <= z1 + m):
+            continue
+        if not (o.y_range[0] - m <= y0 <= o.y_range[1] + 0.1):
+            continue
+        area = max(x1 - x0, 0.01) * max(z1 - z0, 0.01)
+        if best is None or area < best[0]:
+            best = (area, o)
+    if best is None:
+        return None, None
+    sup = best[1]
+    opening = None
+    try:
+        spec = catalog.get(sup.object_type)
+        if spec.contain == "in" or spec.kind == "part":
+            opening = openings.get(sup.object_id, "top") if spec.openable else "top"
+    except UnknownObjectTypeError:
+        pass
+    return sup, Support(sup.footprint, sup.y_range, opening)
+
+
+def _is_receptacle(catalog: Catalog, object_type: str) -> bool:
+    """Whether things can rest on or in this class (unknown classes: assume so)."""
+    try:
+        return catalog.get(object_type).receptacle
+    except UnknownObjectTypeError:
+        return True
+
+
+# ----------------------------------------------------------------------------- the session
+@dataclass(eq=False)
+class AgentSession:
+    """The heavy state of one agent in one house, and the primitives that change it.
+
+    Build it with :meth:`start`. ``targets`` is the current plan step's
+    classes (set by whoever plans) for the region attention; ``trace``
+    receives one record per action and per tool call. ``max_steps`` bounds
+    the episode: past it every action raises a ``budget`` :class:`SessionError`.
+    """
+
+    env: Env
+    map: SemanticMap
+    obs: Observation
+    extractor: FeatureExtractor | None = None
+    attention: RegionAttention | None = None
+    tracker: FrontierTracker = field(default_factory=FrontierTracker)
+    navigator: Navigator = field(default_factory=Navigator)
+    held: str | None = None  # objectId of what the agent holds, from its own inventory
+    targets: tuple[str, ...] = ()
+    steps: int = 0
+    failures: int = 0  # failed environment actions (collisions included)
+    collisions: int = 0
+    metres: float = 0.0
+    trace: TraceSink | None = None
+    max_steps: int | None = None
+    reach: float = 1.5  # the agent's own interaction distance (AI2-THOR's visibilityDistance)
+    agent_radius: float = 0.2  # planning radius; 0.15 for rebuilt benchmark houses (docs/mapping-navigation.md)
+    seed: int = 0
+    catalog: Catalog = field(default_factory=default_catalog)
+    openings: dict[str, float] = field(default_factory=dict)  # opened objectId -> yaw of its open face
+    frontier_attempts: dict[int, int] = field(default_factory=dict)
+    last_frontiers: list[Frontier] = field(default_factory=list)
+    _reported: set[str] = field(default_factory=set, repr=False)
+
+    # ------------------------------------------------------------------ building
+    @classmethod
+    def start(
+        cls,
+        env: Env,
+        obs: Observation,
+        extractor: FeatureExtractor | None = None,
+        attention: RegionAttention | None = None,
+        config: MapConfig | None = None,
+        *,
+        trace: TraceSink | None = None,
+        max_steps: int | None = None,
+        agent_radius: float = 0.2,
+        seed: int = 0,
+    ) -> AgentSession:
+        """A session around the first observation of an episode: the map is centred on the start.
+
+        Without an extractor the map keeps no features (the paper's "No
+        Feature" ablation), as :class:`~eif_agent.mapping.explore.FrontierExplorer` does.
+        """
+        config = config or MapConfig()
+        if extractor is None and config.features:
+            config = replace(config, features=False)
+        feature_dim = extractor.dim if extractor is not None and config.features else 0
+        if attention is not None:
+            attention.reset()
+        session = cls(env=env, map=SemanticMap.for_start(obs.pose, config, feature_dim), obs=obs,
+                      extractor=extractor, attention=attention, trace=trace, max_steps=max_steps,
+                      agent_radius=agent_radius, seed=seed)
+        session._sync_held(obs)
+        session._fold(obs)
+        session._reported = {o.handle for o in session.map.known_objects()}
+        session.record({"event": "start", "pose": obs.pose, "features": bool(feature_dim),
+                        "objects_seen": len(session._reported)})
+        return session
+
+    # ------------------------------------------------------------------ views
+    @property
+    def pose(self) -> Pose:
+        return self.obs.pose
+
+    @property
+    def held_handle(self) -> str | None:
+        """The short name of the held object (``Apple_1``), or None."""
+        return None if self.held is None else self.map.objects.handle_of(self.held)
+
+    def handle(self, object_id: str) -> str:
+        """The map's short handle of an objectId (assigned on first sight)."""
+        return self.map.objects.handle_of(object_id)
+
+    def in_view(self) -> set[str]:
+        """objectIds the detector reports in the current frame."""
+        return set(self.obs.segments.values())
+
+    def counters(self) -> dict[str, Any]:
+        return {"steps": self.steps, "failures": self.failures, "collisions": self.collisions,
+                "metres": round(self.metres, 2)}
+
+    def scrub(self, text: str) -> str:
+        """``text`` with objectIds replaced by handles (or class names if never seen).
+
+        Why: an AI2-THOR objectId spells out the object's exact position, more
+        than the map knows; the model should only ever see handles.
+        """
+        handles: dict[str, str] = self.map.objects.to_dict()["handles"]
+        return _OBJECT_ID.sub(lambda m: handles.get(m.group(0)) or Observation.class_of(m.group(0)), text)
+
+    def record(self, rec: dict[str, Any]) -> None:
+        """Send one record to the trace sink (the time and the step count are added)."""
+        if self.trace is None:
+            return
+        self.trace(json_safe({"t": round(time.time(), 3), "step": self.steps, **rec}))
+
+    def new_objects(self) -> list[str]:
+        """Handles seen since the last call (for "you now also see ..." texts)."""
+        now = [o.handle for o in self.map.known_objects()]
+        fresh = [h for h in now if h not in self._reported]
+        self._reported.update(fresh)
+        return fresh
+
+    # ------------------------------------------------------------------ primitives
+    def step(self, action: str, **args: Any) -> Observation:
+        """One environment action: counters, collision memory, map update, trace record."""
+        if self.max_steps is not None and self.steps >= self.max_steps:
+            raise SessionError(f"the step budget of {self.max_steps} actions is spent", kind="budget",
+                               hint="stop and report what was achieved")
+        before = self.obs.pose
+        obs = self.env.step(action, **args)
+        self.steps += 1
+        if obs.last_action_success:
+            if action in _MOVES:
+                self.metres += math.hypot(obs.pose.x - before.x, obs.pose.z - before.z)
+        else:
+            self.failures += 1
+            if action in _MOVES:
+                self.collisions += 1
+                self.navigator.on_collision(obs.pose, action)
+        self._sync_held(obs)  # first: the frame after a pickup must not map the object in hand
+        self._fold(obs)
+        self.obs = obs
+        self.record({"event": "step", "action": action, "args": args, "success": obs.last_action_success,
+                     "error": obs.error_message, "pose": obs.pose})
+        return obs
+
+    def _fold(self, obs: Observation) -> None:
+        """Fold one frame into the map, with features and attention weight when configured.
+
+        This is :meth:`FrontierExplorer._fold` without its log (the explorer
+        keeps it private); attention needs the plan step's targets, so a
+        session with no targets yet fuses with weight 1.
+        """
+        features, weight = None, 1.0
+        if self.extractor is not None and self.map.config.features:
+            features = extract_observation(self.extractor, obs)
+            if self.attention is not None and (self.targets or self.attention.mode in ("none", "random")):
+                _, weight = self.attention.step(features.image_feature, self.targets)
+        self.map.update(obs, features, weight, step=self.steps)
+
+    def _sync_held(self, obs: Observation) -> None:
+        """The held object from the agent's own inventory (what its hand reports)."""
+        held = obs.inventory[0]["objectId"] if obs.inventory else None
+        if held != self.held:
+            self.map.note_held(held)
+            self.held = held
+
+    def look_around(self) -> int:
+        """The start-of-episode scan (two horizons, four directions); returns the steps taken."""
+        n = 0
+        for action in look_around_actions(start_horizon=self.obs.pose.horizon):
+            self.step(action)
+            n += 1
+        return n
+
+    # ------------------------------------------------------------------ frontiers
+    def navgrid(self, unknown: Literal["optimistic", "pessimistic"] = "optimistic") -> NavGrid:
+        """The lattice from the map as it is now, with remembered collisions applied."""
+        m = self.map
+        ng = NavGrid.from_map(m.occupancy, m.explored, m.grid, agent_radius=self.agent_radius, unknown=unknown)
+        return self.navigator.apply_memory(ng)
+
+    def _goal_points(self, navgrid: NavGrid, frontier: Frontier) -> np.ndarray:
+        """Passable lattice points on or next to the frontier cells (as the explorer's)."""
+        x, z = self.map.grid.to_world(frontier.cells[:, 0], frontier.cells[:, 1])
+        pts = np.unique(np.stack([np.round(x / STEP) * STEP, np.round(z / STEP) * STEP], axis=1), axis=0)
+        keep = [navgrid.is_passable(px, pz) for px, pz in pts]
+        return pts[np.asarray(keep, bool)] if len(pts) else pts
+
+    def frontiers(self) -> list[Frontier]:
+        """This step's tracked frontiers that are worth walking to, nearest (by path) first.
+
+        Ids are the tracker's (stable across steps); ``label`` is the letter
+        by distance; ``distance_m`` is the A* path length on the map. Left out:
+        frontiers no path reaches, the one the agent stands on (looking did
+        not clear it) and those walked to twice already. When none passes the
+        paper's size threshold, smaller ones are tried, as the explorer does.
+        """
+        m = self.map
+        navgrid = self.navgrid()
+        cost = path_cost_field(navgrid, (self.pose.x, self.pose.z))
+        for fallback in (False, True):
+            if fallback:
+                base = self.tracker.extract_kwargs.get("min_cells") or paper_min_area(m.grid.resolution)
+                found = extract_frontiers(m.explored, m.occupancy, m.grid, min_cells=base * FALLBACK_FRACTION)
+                tracked = self.tracker.assign(found, m.grid)
+            else:
+                tracked = self.tracker.update(m.explored, m.occupancy, m.grid)
+            out = []
+            for f in tracked:
+                if self.frontier_attempts.get(f.id, 0) >= MAX_FRONTIER_ATTEMPTS:
+                    continue
+                goals = self._goal_points(navgrid, f)
+                costs = [cost[ij] for ij in (navgrid.index(px, pz) for px, pz in goals) if ij is not None]
+                finite = [c for c in costs if np.isfinite(c)]
+                if not finite or min(finite) < 1:
+                    continue
+                out.append(replace(f, distance_m=float(min(finite)) * STEP))
+            if out:
+                break
+        out.sort(key=lambda f: (f.distance_m, -f.size, f.id))
+        out = relabel(out)
+        if m.config.features and m.feature_dim and out:
+            out, _ = frontier_tokens(out, m.explored, m.features_at, m.feature_dim, seed=self.seed)
+        self.last_frontiers = out
+        return out
+
+    def navigate_to_frontier(self, frontier_id: int, look_around: bool = True) -> NavResult:
+        """Walk to a frontier (by its stable id) with re-planning, then look around there."""
+        frontiers = {f.id: f for f in self.frontiers()}
+        if frontier_id not in frontiers:
+            known = ", ".join(str(i) for i in sorted(frontiers)) or "none"
+            raise SessionError(f"there is no frontier with id {frontier_id} now (frontiers: {known})",
+                               kind="bad_argument",
+                               hint="call list_frontiers for the current ids; ids of explored frontiers retire")
+        f = frontiers[frontier_id]
+        self.frontier_attempts[f.id] = self.frontier_attempts.get(f.id, 0) + 1
+        start = self._mark()
+        goals = self._goal_points(self.navgrid(), f)
+        ok, why = self._walk(goals)
+        if look_around and (ok or self.steps > start[0]):
+            self.look_around()
+        res = self._nav_result(start, ok, "arrived" if ok else why, f"frontier {f.id}")
+        if not ok:
+            seen = f"; on the way you saw {', '.join(res.new_objects)}" if res.new_objects else ""
+            raise SessionError(
+                f"could not reach frontier {f.id}: {why} (walked {res.metres:.1f} m, "
+                f"{res.collisions} collisions){seen}", kind="unreachable",
+                hint="call list_frontiers again: the map has changed", details=res.to_dict())
+        return res
+
+    # ------------------------------------------------------------------ objects
+    def known(self, key: str) -> KnownObject | None:
+        """The map's current record of an objectId or handle, or None."""
+        return self.map.objects.get(key)
+
+    def interaction_pose(
+        self, obj: KnownObject
+    ) -> tuple[InteractionPose, Literal["optimistic", "pessimistic"]] | None:
+        """Where to stand to interact with ``obj``, and the lattice it was found on.
+
+        Known floor first (a pose that must really be reachable); then through
+        unseen floor, as a last resort before "explore more".
+        """
+        _, support = infer_support(obj, self.map.known_objects(), self.openings, self.catalog)
+        intr = self.obs.intrinsics
+        modes: tuple[Literal["optimistic", "pessimistic"], ...] = ("pessimistic", "optimistic")
+        for unknown in modes:
+            plan = plan_interaction(
+                obj.footprint, obj.y_range, self.navgrid(unknown), self.map.occupancy, self.map.grid, self.pose,
+                reach=self.reach, camera_height=intr.camera_height, hfov=intr.hfov_deg,
+                obstacle_height=self.map.height, support=support,
+            )
+            if plan is not None:
+                return plan.pose, unknown
+        return None
+
+    def navigate_to_object(self, key: str) -> NavResult:
+        """Walk to an interaction pose for a known object and face it (yaw and horizon).
+
+        The pose comes from the map's estimate of the object (see
+        :mod:`eif_agent.mapping.poses`); the walk re-plans on collisions and
+        when the map shows the path blocked. On arrival the object must be in
+        the frame; if it is not (the estimate was off), the pose is searched
+        again from the improved map, up to :data:`POSE_ATTEMPTS` times.
+        """
+        obj = self.known(key)
+        if obj is None:
+            raise SessionError(f"{key} is not on the map", kind="unknown_object",
+                               hint="look_around or explore (list_frontiers) to find it")
+        handle = obj.handle
+        start = self._mark()
+        why = "no interaction pose"
+        for _ in range(POSE_ATTEMPTS):
+            obj = self.known(obj.object_id) or obj
+            found = self.interaction_pose(obj)
+            if found is None:
+                why = "no interaction pose"
+                break
+            pose, unknown = found
+            ok, why = self._walk([(pose.x, pose.z)], final_yaw=pose.yaw, final_horizon=pose.horizon,
+                                 unknown=unknown)
+            if ok and obj.object_id in self.in_view():
+                return self._nav_result(start, True, "arrived", handle, obj.object_id)
+            if ok:
+                why = "arrived but it is not in view"
+        res = self._nav_result(start, False, why, handle, obj.object_id)
+        hint = {
+            "no interaction pose": "no spot on the seen floor shows it within reach: look_around, explore "
+                                   "nearby (list_frontiers), or open what it is inside",
+        }.get(why, "try again (the map has changed), look_around, or explore another way (list_frontiers)")
+        raise SessionError(f"could not reach {handle}: {why}", kind="no_pose" if why == "no interaction pose"
+                           else "unreachable", hint=hint, details=res.to_dict())
+
+    def interact(self, kind: str, key: str) -> InteractResult:
+        """One interaction on a known object; updates the map with what the agent now knows.
+
+        ``key`` is an objectId or handle the map knows. Checks the agent can
+        make from its own knowledge come first (hands full, nothing to put,
+        target out of the frame), so a doomed action costs no step; the
+        environment's own failure message comes back with a hint otherwise.
+        """
+        if kind not in INTERACTIONS:
+            raise SessionError(f"unknown interaction {kind!r}", kind="bad_argument",
+                               hint=f"one of {', '.join(INTERACTIONS)}")
+        action = INTERACTIONS[kind]
+        obj = self.known(key)
+        if obj is None:
+            if self.held is not None and key in (self.held, self.held_handle):
+                raise SessionError(f"you are holding {self.held_handle}", kind="bad_argument",
+                                   hint="put it somewhere first (put) to act on it")
+            raise SessionError(f"{key} is not on the map", kind="unknown_object",
+                               hint="look_around or explore (list_frontiers) to find it")
+        handle = obj.handle
+        if kind == "pickup" and self.held is not None:
+            raise SessionError(f"your hand is full: you are holding {self.held_handle}", kind="bad_argument",
+                               hint=f"put {self.held_handle} somewhere first")
+        if kind == "put" and self.held is None:
+            raise SessionError("you are not holding anything to put", kind="bad_argument",
+                               hint="pickup an object first")
+        if obj.object_id not in self.in_view():
+            raise SessionError(f"{handle} is not in view", kind="not_in_view",
+                               hint=f"navigate_to_object({handle!r}) first")
+        dist = footprint_distance(obj, self.pose.x, self.pose.z)
+        if dist > self.reach + 0.25:
+            raise SessionError(f"{handle} is {dist:.1f} m away (reach {self.reach:g} m)", kind="not_in_view",
+                               hint=f"navigate_to_object({handle!r}) first")
+        steps0 = self.steps
+        obs = self.step(action, objectId=obj.object_id)
+        if not obs.last_action_success:
+            raise SessionError(f"{kind} {handle} failed: {self.scrub(obs.error_message)}", kind="action_failed",
+                               hint=self._failure_hint(kind, obj, obs.error_message),
+                               details={"action": action, "object": handle})
+        result = InteractResult(kind, action, handle, None)
+        if kind == "pickup":
+            self.map.note_held(obj.object_id)
+            self.held = obj.object_id
+            self.map.forget(obj.object_id)
+        elif kind == "put":
+            self.map.note_held(None)
+            self.held = None  # the frame after the put already mapped it where it landed
+        elif kind == "open":
+            self.map.note_opened(obj.object_id)
+            if _is_receptacle(self.catalog, obj.object_type):
+                self.look_inside(obj)
+            result.seen_inside = [o.handle for o in self.map.known_objects() if o.receptacle_id == obj.object_id]
+        elif kind == "slice":
+            self.map.forget(obj.object_id)  # it is pieces now; the pieces are new objects
+        result.held = self.held_handle
+        result.steps = self.steps - steps0
+        result.new_objects = self.new_objects()
+        return result
+
+    def inside(self, object_id: str) -> list[KnownObject]:
+        """Known objects the map places inside an opened receptacle."""
+        return [o for o in self.map.known_objects() if o.receptacle_id == object_id]
+
+    def sweep(self) -> None:
+        """A vertical sweep without turning (60°, 30°, 0°, then back): shows shelves at every height."""
+        h = self.pose.horizon
+        for a in look_around_actions((60.0, 30.0, 0.0), start_horizon=h, turns=0, end_horizon=h):
+            self.step(a)
+
+    def opening_candidates(self, rec: KnownObject) -> list[float]:
+        """Yaws the open face of an opened receptacle may look to, likeliest first.
+
+        Sides with free floor in front (see :func:`side_free_fraction`) come
+        first; a side the agent stands in front of wins ties, since it could
+        see the object from there.
+        """
+        here = opening_towards(rec, self.pose)
+        scored = [(side_free_fraction(self.map, rec.footprint, y), y == here, y) for y in (0.0, 90.0, 180.0, 270.0)]
+        scored = [s for s in scored if s[0] >= 0.2 or s[1]]
+        scored.sort(key=lambda s: (-round(s[0], 1), not s[1], s[2]))
+        return [s[2] for s in scored]
+
+    def look_inside(self, rec: KnownObject, max_walks: int = 2) -> list[KnownObject]:
+        """After opening a receptacle: look in from where the agent stands, then from its likely front.
+
+        The pose that reached a *closed* fridge may be at its side, from
+        where the shelves cannot be seen. The map knows no facing, so the
+        open face is judged from the free floor around it; the agent walks
+        to a pose from which the inside shows through that face
+        (:class:`~eif_agent.mapping.poses.Support` with the opening) and sweeps
+        again, for at most ``max_walks`` candidate faces. The face that showed
+        the contents (or the likeliest one) is kept in :attr:`openings`.
+        """
+        here = opening_towards(rec, self.pose)
+        candidates = self.opening_candidates(rec) or [here]
+        self.sweep()
+        found = self.inside(rec.object_id)
+        if found:  # seen from here: the face is on this side
+            self.openings[rec.object_id] = here if here in candidates else candidates[0]
+            return found
+        intr = self.obs.intrinsics
+        for yaw in [y for y in candidates if y != here][:max_walks]:
+            rec = self.known(rec.object_id) or rec
+            plan = plan_interaction(
+                rec.footprint, rec.y_range, self.navgrid("optimistic"), self.map.occupancy, self.map.grid,
+                self.pose, reach=self.reach, camera_height=intr.camera_height, hfov=intr.hfov_deg,
+                obstacle_height=self.map.height, support=Support(rec.footprint, rec.y_range, yaw),
+            )
+            if plan is None:
+                continue
+            p = plan.pose
+            ok, _ = self._walk([(p.x, p.z)], final_yaw=p.yaw, final_horizon=p.horizon)
+            if not ok:
+                continue
+            self.sweep()
+            found = self.inside(rec.object_id)
+            if found:
+                self.openings[rec.object_id] = yaw
+                return found
+        self.openings[rec.object_id] = candidates[0]
+        return []
+
+    def _failure_hint(self, kind: str, obj: KnownObject, error: str) -> str:
+        """A next step for the model from the environment's failure message."""
+        e = error.lower()
+        if "closed" in e and "open it" in e:
+            return f"open({obj.handle!r}) first, then put"
+        if "not a valid object type" in e:
+            held = Observation.class_of(self.held) if self.held else "it"
+            fits = self.catalog.receptacles_for(held)[:8]
+            return f"{obj.object_type} does not take {held}; receptacles that do: {', '.join(fits) or 'none'}"
+        if "not a receptacle" in e:
+            return f"{obj.handle} is not a receptacle: put things on a counter, table, shelf, …"
+        if "pickupable" in e:
+            return f"{obj.handle} cannot be picked up"
+        if "knife" in e:
+            return "pickup a Knife (or ButterKnife) first, then slice"
+        if "already" in e:
+            return "nothing to do: it is already in that state"
+        if "interactable" in e or "occluded" in e:
+            return f"navigate_to_object({obj.handle!r}) again to stand where it is in view"
+        if "no valid positions" in e:
+            return "it is full there: choose another receptacle"
+        if "must be off" in e:
+            return f"toggle_off({obj.handle!r}) first"
+        if "openable" in e:
+            return f"{obj.handle} does not open or close"
+        if "toggleable" in e:
+            return f"{obj.handle} cannot be switched on or off"
+        return "check the object and the state of your hand (describe_map)"
+
+    # ------------------------------------------------------------------ walking
+    def _mark(self) -> tuple[int, float, int]:
+        return self.steps, self.metres, self.collisions
+
+    def _nav_result(self, start: tuple[int, float, int], ok: bool, reason: str, target: str,
+                    object_id: str | None = None) -> NavResult:
+        steps0, metres0, coll0 = start
+        res = NavResult(ok, reason, self.steps - steps0, self.metres - metres0, self.collisions - coll0,
+                        self.pose, target, new_objects=self.new_objects())
+        if object_id is not None:
+            res.in_view = object_id in self.in_view()
+            obj = self.known(object_id)
+            if obj is not None:
+                res.distance_m = footprint_distance(obj, self.pose.x, self.pose.z)
+        return res
+
+    def _walk(
+        self,
+        goals: Iterable[Point] | np.ndarray,
+        final_yaw: float | None = None,
+        final_horizon: float | None = None,
+        unknown: Literal["optimistic", "pessimistic"] = "optimistic",
+        limit: int = WALK_STEP_LIMIT,
+    ) -> tuple[bool, str]:
+        """Walk to the nearest goal, re-planning on collisions and when the map blocks the path.
+
+        This is the explorer's walk loop (kept private there) plus the final
+        yaw/horizon, an off-plan recovery and a step limit.
+        """
+        goals = [(float(x), float(z)) for x, z in goals]
+        if not goals:
+            return False, "no walkable point there"
+        nav = self.navigator
+        if not nav.plan(self.navgrid(unknown), self.pose, goals, final_yaw, final_horizon):
+            return False, "no path on the map"
+        start, since_check, replans = self.steps, 0, 0
+        while self.steps - start < limit:
+            action = nav.next_action(self.pose)
+            if action is None:
+                if nav.has_plan:
+                    return True, "arrived"
+                replans += 1  # off the plan (moved by a failed or unexpected action)
+                if replans > 20 or not nav.plan(self.navgrid(unknown), self.pose, goals, final_yaw, final_horizon):
+                    return False, "no path on the map"
+                continue
+            obs = self.step(action)
+            since_check += 1
+            if not obs.last_action_success or since_check >= REPLAN_EVERY:
+                since_check = 0
+                fresh = self.navgrid(unknown)
+                if (not obs.last_action_success or nav.replan_needed(fresh)) and not nav.plan(
+                    fresh, obs.pose, goals, final_yaw, final_horizon
+                ):
+                    return False, "the way is blocked"
+        return False, f"gave up after {limit} steps"
+
+
+__all__ = [
+    "INTERACTIONS",
+    "AgentSession",
+    "InteractResult",
+    "JsonlTrace",
+    "NavResult",
+    "SessionError",
+    "TraceSink",
+    "cardinal",
+    "footprint_distance",
+    "infer_support",
+    "json_safe",
+    "redact",
+]
