@@ -29,6 +29,7 @@ from eif_agent.models.base import Action, MapView, PlanStep
 from eif_agent.tools.session import SessionError
 
 REPLAN_ON = frozenset({"unknown_object", "ambiguous", "no_pose", "unreachable"})
+MAX_STUCK = 2  # re-plans in a row for a step whose object cannot be found, before giving up
 
 
 @dataclass(frozen=True)
@@ -120,10 +121,15 @@ def build_agent(spec: AgentSpec | None = None, *, checkpointer: Any = None) -> A
                 return Command(goto="planner", update={"failures": failures, "replans": state.get("replans", 0) + 1})
             return Command(goto="controller", update={"failures": failures})
         if action.get("kind") == "done" and not action.get("completes_step"):
-            return Command(goto=END, update={"status": "failed: " + str(action.get("reason", "stopped"))})
+            # the controller cannot find the step's object anywhere: the planner re-plans
+            # with the exhausted map (it may substitute an object that serves the same use)
+            stuck = state.get("stuck", 0) + 1
+            if stuck > MAX_STUCK:
+                return Command(goto=END, update={"stuck": stuck, "status": "failed: " + str(action.get("reason", "stopped"))})
+            return Command(goto="planner", update={"stuck": stuck, "replans": state.get("replans", 0) + 1})
         if action.get("completes_step"):
             done = [*state.get("done_steps", []), state["current_step"]]
-            return Command(goto="planner", update={"done_steps": done})
+            return Command(goto="planner", update={"done_steps": done, "stuck": 0})
         return Command(goto="controller")
 
     graph = StateGraph(AgentState, context_schema=AgentContext, input_schema=InputState)

@@ -30,4 +30,5 @@ class AgentState(InputState, total=False):
     controller_calls: int
     failures: int
     replans: int
+    stuck: int  # re-plans in a row because the step's object could not be found
     status: str  # "running", "done", or "failed: <reason>"

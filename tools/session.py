@@ -517,6 +517,13 @@ class AgentSession:
         paper's size threshold, smaller ones are tried, as the explorer does.
         """
         m = self.map
+        # Asked twice without a map update in between (a controller looks, then the
+        # tool walks), the answer must be the same list with the same ids: tracking
+        # again would hand the fallback frontiers fresh ids on every call.
+        key = (m.visits, self.pose, tuple(sorted(self.frontier_attempts.items())))
+        cached = getattr(self, "_frontier_cache", None)
+        if cached is not None and cached[0] == key:
+            return list(cached[1])
         navgrid = self.navgrid()
         cost = path_cost_field(navgrid, (self.pose.x, self.pose.z))
         for fallback in (False, True):
@@ -543,6 +550,7 @@ class AgentSession:
         if m.config.features and m.feature_dim and out:
             out, _ = frontier_tokens(out, m.explored, m.features_at, m.feature_dim, seed=self.seed)
         self.last_frontiers = out
+        self._frontier_cache = (key, list(out))
         return out
 
     def navigate_to_frontier(self, frontier_id: int, look_around: bool = True) -> NavResult:
