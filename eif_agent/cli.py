@@ -125,6 +125,72 @@ def cmd_map(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_run(args: argparse.Namespace) -> int:
+    """Run the agent (offline default planner + controller) on one instruction."""
+    import time
+
+    from eif_agent.envs.house.env import HouseEnv
+    from eif_agent.graphs.builder import AgentSpec, build_agent
+    from eif_agent.graphs.context import AgentContext, Limits
+    from eif_agent.models.offline_controller import OfflineController
+    from eif_agent.models.offline_planner import OfflinePlanner
+    from eif_agent.perception.attention import RegionAttention
+    from eif_agent.tools.session import AgentSession, JsonlTrace
+
+    if args.episode is None:
+        args.seed = args.house
+    house = _house_from_args(args)
+    extractor = _extractor(args)
+    env = HouseEnv(width=args.resolution, height=args.resolution)
+    obs = env.reset(house)
+    trace = JsonlTrace(args.trace) if args.trace else None
+    attention = RegionAttention(extractor) if extractor is not None else None
+    session = AgentSession.start(env, obs, extractor=extractor, attention=attention, trace=trace)
+    ctx = AgentContext(session=session, planner=OfflinePlanner(embedder=extractor),
+                       controller=OfflineController(embedder=extractor), limits=Limits(max_actions=args.max_actions))
+    graph = build_agent(AgentSpec())
+    t0 = time.perf_counter()
+    state: dict[str, Any] = {}
+    say = (lambda *a: None) if args.json else print
+    say(f"{house.house_id}: {args.instruction!r}")
+    for chunk in graph.stream({"instruction": args.instruction}, context=ctx, stream_mode="updates"):
+        for node, update in chunk.items():
+            if not update:
+                continue
+            state.update(update)
+            if node == "planner" and update.get("current_step"):
+                say(update["current_step"]["text"])
+            elif node == "act":
+                a, r = state.get("last_action") or {}, update["last_result"]
+                what = a.get("target") if a.get("kind") != "explore" else f"frontier {a.get('frontier_id')}"
+                say(f"   {a.get('kind', '?'):>10} {what or '':24} {'ok' if r['ok'] else 'failed: ' + r['text']}")
+    counters = session.counters()
+    result = {
+        "instruction": args.instruction,
+        "house": house.house_id,
+        "status": state.get("status", "unknown"),
+        "plan_completed": state.get("status") == "done",
+        "steps": counters["steps"],
+        "path_m": round(counters.get("metres", 0.0), 2),
+        "planner_calls": state.get("planner_calls", 0),
+        "controller_calls": state.get("controller_calls", 0),
+        "replans": state.get("replans", 0),
+        "failures": state.get("failures", 0),
+        "seconds": round(time.perf_counter() - t0, 2),
+        "trace": args.trace,
+    }
+    if trace is not None:
+        trace.close()
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"{result['status']} after {result['steps']} actions, {result['path_m']} m walked, "
+              f"{result['planner_calls']} planner / {result['controller_calls']} controller calls, {result['seconds']} s")
+        print("(goal conditions are checked by the benchmark harness, a later issue; "
+              "'done' means the agent completed its plan)")
+    return 0 if result["plan_completed"] else 1
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     if args.what == "map":
         from eif_agent.benchmarks.map import run_map_bench
@@ -179,6 +245,21 @@ def build_parser() -> argparse.ArgumentParser:
     scene_options(p)
     p.add_argument("--out", default="out/house", help="output folder")
     p.set_defaults(func=cmd_house)
+
+    p = sub.add_parser("run", help="the agent (offline default models) follows one instruction in a house")
+    p.add_argument("instruction", help='e.g. "Put a mug on the dining table."')
+    p.add_argument("--house", type=int, default=0, help="procedural house seed (default 0)")
+    p.add_argument("--scale", choices=("normal", "large"), default="normal")
+    p.add_argument("--episode", metavar="FILE:INDEX", help="a benchmark episode's house instead")
+    p.add_argument("--benchmark-dir", help="folder holding eif_unknown/")
+    p.add_argument("--resolution", type=int, default=224)
+    p.add_argument("--trace", help="write a JSONL trace here (flushed as it goes)")
+    p.add_argument("--json", action="store_true", help="print one JSON object with the result")
+    p.add_argument("--max-actions", type=int, default=600, help="low-level action budget")
+    p.add_argument("--no-features", action="store_true", help="category-only map (no sentence encoder)")
+    p.add_argument("--clip-checkpoint", help=argparse.SUPPRESS)
+    p.add_argument("--clip-model", help=argparse.SUPPRESS)
+    p.set_defaults(func=cmd_run, seed=0)
 
     p = sub.add_parser("map", help="a scripted frontier exploration with the online semantic map, as pictures")
     scene_options(p)

@@ -1,6 +1,12 @@
 #!/usr/bin/env bash
-# Set up, then run the main job: a walk through a generated house, pictures in out/demo.
+# Set up, then run the main job: the agent (offline default models) follows an
+# instruction in a generated house. Arguments replace the default instruction:
+#   bash scripts/demo.sh "Put an apple in the fridge." --house 3
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-exec .venv/bin/eif demo "$@"
+mkdir -p out/run
+if [ "$#" -eq 0 ]; then
+  set -- "Put a mug on the dining table." --house 1
+fi
+exec .venv/bin/eif run "$@" --trace out/run/trace.jsonl

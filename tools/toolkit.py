@@ -21,6 +21,7 @@ objectIds (an objectId spells the object's true position) or simulator metadata.
 
 from __future__ import annotations
 
+import threading
 import traceback
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -157,6 +158,19 @@ def _type_name(annotation: Any) -> str:
 
 
 # ----------------------------------------------------------------------------- the toolkit
+_LOCKS_GUARD = threading.Lock()
+
+
+def _session_lock(session: Any) -> threading.RLock:
+    """The session's tool lock (created on first use; re-entrant for tools that call tools)."""
+    with _LOCKS_GUARD:
+        lock = getattr(session, "_tool_lock", None)
+        if lock is None:
+            lock = threading.RLock()
+            session._tool_lock = lock
+        return lock
+
+
 class EIFToolkit(BaseToolkit):
     """The embodied tools of one agent session, as LangChain tools.
 
@@ -211,7 +225,17 @@ class EIFToolkit(BaseToolkit):
         )
 
     def _call(self, name: str, fn: Callable[..., ToolOutput], kwargs: dict[str, Any]) -> ToolOutput:
-        """Run one tool: scrub, trace, and turn every failure into a ToolException with a hint."""
+        """Run one tool: scrub, trace, and turn every failure into a ToolException with a hint.
+
+        Tool calls are serialised on the session's lock: LangGraph's ToolNode runs
+        a message's tool calls in parallel threads, but there is one robot, and its
+        actions must happen one after another, in the order they were asked for.
+        """
+        s = self.session
+        with _session_lock(s):
+            return self._call_locked(name, fn, kwargs)
+
+    def _call_locked(self, name: str, fn: Callable[..., ToolOutput], kwargs: dict[str, Any]) -> ToolOutput:
         s = self.session
         try:
             text, artifact = fn(**kwargs)

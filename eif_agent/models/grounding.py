@@ -26,7 +26,7 @@ from typing import Any, Literal
 
 from eif_agent.envs.house.catalog import default_catalog
 from eif_agent.errors import UnknownObjectTypeError
-from eif_agent.models.base import KnownObjectView, MapView, Substitution
+from eif_agent.models.base import KnownObjectView, MapView, Substitution, handle_class
 from eif_agent.models.commonsense import EQUIVALENTS
 from eif_agent.models.embeddings import class_vectors
 
@@ -62,9 +62,9 @@ class Grounding:
 
 
 def type_of(value: str, view: MapView) -> str:
-    """The class behind a handle (or the value itself when it is a class)."""
+    """The class behind a handle, also one the map no longer shows (held: ``Egg_1`` → ``Egg``)."""
     obj = view.get(value)
-    return obj.object_type if obj is not None else value
+    return obj.object_type if obj is not None else handle_class(value)
 
 
 def _affords(cls: str, role: Role, carried: str | None) -> bool:

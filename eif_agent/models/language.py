@@ -24,6 +24,7 @@ Word rules first, embeddings second, common sense last:
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 from eif_agent.envs.house.catalog import default_catalog
@@ -31,6 +32,7 @@ from eif_agent.models.commonsense import COMMONSENSE, DRINKWARE, FOOD, STORAGE
 from eif_agent.models.embeddings import default_embedder, text_vectors
 from eif_agent.models.goal import Goal, Treatment, classify
 from eif_agent.models.names import DETERMINERS, Mention, find_mentions, tokenize
+from eif_agent.models.roles import DEFAULT_LAMPS, GO, assign_roles, clauses, find_cues
 
 #: Cosine an instruction needs to a COMMONSENSE phrase to expand through that entry (docs/models.md).
 #: Set on phrasings written for calibration (not the entries' own, not the benchmark's): 23 of 25
@@ -39,39 +41,6 @@ COMMONSENSE_THRESHOLD = 0.55
 #: At most this many classes stand for "an object" (see _afforded).
 MAX_AFFORDED = 8
 
-HEAT = frozenset({"heat", "heated", "heating", "warm", "warmed", "warming", "reheat", "cook", "cooked", "cooking",
-                  "hot", "bake", "baked", "microwaved"})
-COOL = frozenset({"cool", "cooled", "cooling", "chill", "chilled", "chilling", "refrigerate", "refrigerated",
-                  "cold", "freeze", "frozen"})
-CLEAN = frozenset({"clean", "cleaned", "cleaning", "wash", "washed", "washing", "rinse", "rinsed", "rinsing",
-                   "scrub", "scrubbed"})
-SLICE_VERBS = frozenset({"slice", "slicing", "chop", "chopping", "dice", "dicing", "cut", "cutting", "carve"})
-SLICE_ADJ = frozenset({"sliced", "chopped", "diced", "slices"})
-LOOK = frozenset({"look", "examine", "examining", "inspect", "inspecting", "check", "study", "view", "observe",
-                  "read", "see", "inspection", "examination"})
-LIGHT = frozenset({"light", "lamp", "lit", "illuminate", "illuminated", "bright", "brightness"})
-_PLACE = ("put", "place", "set", "move", "bring", "leave", "drop", "store", "deposit", "position", "transfer",
-          "return", "keep", "carry", "lay", "insert", "serve", "hang", "stash")
-PLACE = frozenset({*_PLACE, "putting", "placing", "setting", "moving", "bringing", "leaving", "dropping", "storing",
-                   "positioning", "returning", "carrying", "laying", "inserting"})
-GO = frozenset({"go", "walk", "find", "locate", "navigate", "visit", "approach", "head", "reach", "search"})
-TWO = frozenset({"two", "2", "both", "pair", "couple"})
-SOURCE = frozenset({"from", "off"})  # "out" only as "out of" (see _prep): "take out the X" names an object
-DEST = frozenset({"in", "into", "on", "onto", "inside", "to", "at", "atop", "within"})
-LANDMARK = frozenset({"beside", "near", "next", "behind", "around"})  # "next to the watch": a place, not a receptacle
-INSTRUMENT = frozenset({"using", "with", "via", "as"})
-PARTICLE_VERBS = frozenset({*CLEAN, *PLACE, "take", "pick", "wipe", "turn", "switch", "clear", "dust"})
-BOUNDARY = frozenset({".", ",", ";", ":", "!", "?", "then", "and", "after", "before"})
-ADJECTIVES = frozenset({*SLICE_ADJ, "clean", "cleaned", "washed", "dirty", "hot", "cold", "chilled", "warm",
-                        "heated", "cooled", "cooked", "fresh", "small", "big", "large", "little", "red", "green",
-                        "empty", "whole", "other", "nearby", "raw", "same", "first", "second", "top", "of", "open",
-                        "opened", "closed"})
-APPLIANCES: dict[Treatment, frozenset[str]] = {
-    "heat": frozenset({"Microwave", "StoveBurner", "Toaster", "CoffeeMachine"}),
-    "cool": frozenset({"Fridge"}),
-    "clean": frozenset({"Sink", "SinkBasin", "Faucet", "BathtubBasin"}),
-}
-DEFAULT_LAMPS = ["DeskLamp", "FloorLamp"]
 #: Words that stand for "some object" ("clean an object", "an item from the fridge").
 GENERIC_OBJECT = frozenset({"object", "item", "thing", "something", "anything"})
 #: The receptacle whose ``receives`` says what each treatment can be applied to.
@@ -86,11 +55,10 @@ def parse_instruction(text: str, *, embedder: Any | None = None, use_embeddings:
     """
     emb = (embedder or default_embedder()) if use_embeddings else None
     tokens = tokenize(text)
-    if emb is not None:  # one encoder call for every text this parse may embed (each call has overhead)
-        nouns = [tokens[i + 1] for i, w in enumerate(tokens[:-1]) if w in DETERMINERS and tokens[i + 1].isalpha()]
-        text_vectors(emb, [text, *(" ".join(c) for c in _clauses(tokens)), *nouns])
-    cues = _cues(tokens)
-    roles = _roles(tokens, find_mentions(tokens, emb), cues)
+    if emb is not None:
+        prepare([text], emb)
+    cues = find_cues(tokens)
+    roles = assign_roles(tokens, find_mentions(tokens, emb), cues)
     if roles["object"]:
         goal = _concrete(text, tokens, cues, roles)
     else:
@@ -115,6 +83,21 @@ def parse_instruction(text: str, *, embedder: Any | None = None, use_embeddings:
     return goal.model_copy(update={"task_type": classify(goal)})
 
 
+def prepare(texts: Sequence[str], embedder: Any) -> None:
+    """Embed, in one encoder call, every string that parsing ``texts`` may look up.
+
+    The encoder caches per string, and each call costs tens to hundreds of
+    milliseconds of fixed overhead on a CPU, so parsing a whole benchmark
+    file goes from one call per phrase to one call in all.
+    """
+    wanted: list[str] = []
+    for text in texts:
+        tokens = tokenize(text)
+        nouns = [tokens[i + 1] for i, w in enumerate(tokens[:-1]) if w in DETERMINERS and tokens[i + 1].isalpha()]
+        wanted += [text, *(" ".join(c) for c in clauses(tokens)), *nouns]
+    text_vectors(embedder, list(dict.fromkeys(wanted)))
+
+
 def _toggle_only(text: str, cues: dict[str, int | None], roles: dict[str, list[Any]]) -> Goal | None:
     """ "Turn on the lamp": a goal with nothing to carry, only a device to switch on."""
     if not roles["toggle"] and cues["toggle"] is None:
@@ -137,124 +120,6 @@ def _visit(text: str, tokens: list[str], roles: dict[str, list[Any]]) -> Goal | 
 def _switch(roles: dict[str, list[Any]]) -> tuple[str, ...]:
     """The most specific device named: "the light of the floor lamp" means the FloorLamp."""
     return min(roles["toggle"], key=lambda m: len(m.classes)).classes
-
-
-# ------------------------------------------------------------------ cues
-def _cues(tokens: list[str]) -> dict[str, int | None]:
-    """First token index of each cue kind (None when absent)."""
-
-    def first(words: frozenset[str], skip_next: str | None = None) -> int | None:
-        for i, w in enumerate(tokens):
-            if w in words and not (skip_next and i + 1 < len(tokens) and tokens[i + 1] == skip_next):
-                return i
-        return None
-
-    micro = next((i for i, w in enumerate(tokens[:-1]) if w == "microwave" and tokens[i + 1] in DETERMINERS), None)
-    heat = first(HEAT)
-    toggle = next((i for i, w in enumerate(tokens[:-1])
-                   if (w in ("turn", "switch") and tokens[i + 1] == "on") or w == "toggle"), None)
-    return {
-        "heat": min((x for x in (heat, micro) if x is not None), default=None),
-        "cool": first(COOL),
-        "clean": first(CLEAN, skip_next="up"),
-        "slice": first(SLICE_VERBS), "sliced": first(SLICE_ADJ | SLICE_VERBS),
-        "look": first(LOOK), "light": first(LIGHT), "place": first(PLACE), "two": first(TWO),
-        "toggle": toggle,
-    }
-
-
-def _clause(tokens: list[str], i: int) -> tuple[int, int]:
-    """The [start, end) of the clause holding token i (cut at punctuation, and, then, …)."""
-    s = i
-    while s > 0 and tokens[s - 1] not in BOUNDARY:
-        s -= 1
-    e = i
-    while e < len(tokens) and tokens[e] not in BOUNDARY:
-        e += 1
-    return s, e
-
-
-def _prep(tokens: list[str], m: Mention) -> str | None:
-    """The preposition governing a mention, skipping determiners and adjectives; "light of" → "light"."""
-    j = m.start - 1
-    while j >= 0 and j >= m.start - 4:
-        w = tokens[j]
-        if w == "of" and j > 0:
-            before = tokens[j - 1]
-            if before == "out":
-                return "from"
-            if before in ("top", "inside"):
-                return "on"
-            if before in LIGHT:
-                return "light"
-        if w in ("open", "close", "opened") and (j == 0 or tokens[j - 1] not in DETERMINERS):
-            return "open"  # "open the box": the verb; "the open box": an adjective
-        if w == "at" and j > 0 and tokens[j - 1] in ("look", "stare", "glance"):
-            return None  # "look at the apple": the object, not a destination
-        if w in LANDMARK or (w == "to" and j > 0 and tokens[j - 1] in LANDMARK):
-            return "near"
-        if w == "off" and j > 0 and tokens[j - 1] in PARTICLE_VERBS:
-            return None  # "rinse off the fork": a particle; "the book off the shelf": a source
-        if w in SOURCE or w in DEST or w in INSTRUMENT:
-            return "light" if w in ("from", "by", "under") and j > 0 and tokens[j - 1] in LIGHT else w
-        if w in ("under", "by") and j + 1 < len(tokens):
-            return "light"
-        if w not in DETERMINERS and w not in ADJECTIVES and w not in TWO:
-            return None
-        j -= 1
-    return None
-
-
-def _roles(tokens: list[str], mentions: list[Mention], cues: dict[str, int | None]) -> dict[str, list[Any]]:
-    """Sort mentions into objects (with a count), destinations, mreceps, toggles and sources."""
-    cat = default_catalog()
-    out: dict[str, list[Any]] = {k: [] for k in ("object", "dest", "mrecep", "toggle", "source",
-                                                  "appliance", "landmark", "opened", "other")}
-    look = cues["look"] is not None and (cues["light"] is not None or any(
-        set(m.classes) & set(DEFAULT_LAMPS) for m in mentions))
-    treatments = [t for t in ("heat", "cool", "clean") if cues[t] is not None]
-    for m in mentions:
-        spec = cat.get(m.classes[0])
-        prep = _prep(tokens, m)
-        pickup = m.category or spec.pickupable
-        if (look or cues["toggle"] is not None) and spec.toggleable and not m.category and (
-                not pickup or prep in ("light", "from", "under", "by")):
-            out["toggle"].append(m)
-            continue
-        if prep in SOURCE:
-            out["source"].append(m)
-            continue
-        if prep in ("near", "open"):
-            out["opened" if prep == "open" else "landmark"].append(m)
-            continue
-        if prep in DEST:
-            appliance = next((t for t in treatments if m.classes[0] in APPLIANCES[t]), None)
-            s, _ = _clause(tokens, m.start)
-            if appliance is not None and not any(w in PLACE for w in tokens[s:m.start]):
-                out["appliance"].append(m)
-            else:
-                out["dest"].append(m)
-            continue
-        if prep in INSTRUMENT:
-            if spec.is_movable_receptacle and not m.category:
-                out["mrecep"].append(m)
-                continue
-            if m.classes[0] in ("Knife", "ButterKnife") or not pickup:
-                continue  # "with a knife": the tool slicing implies; "relax with the TV"
-            # "set the table with fresh produce": the thing to carry
-        if not pickup:
-            out["other"].append(m)  # "microwave the potato", "find the sofa": not a carried object
-            continue
-        if any(m.classes[0] in d.classes for d in out["dest"] + out["mrecep"]):
-            continue  # "... then put the bowl on the table": the bowl already named as a receptacle
-        if cues["sliced"] is not None and m.classes[0] in ("Knife", "ButterKnife"):
-            continue
-        before = tokens[max(m.start - 2, 0) : m.start]
-        if any(m.classes == o.classes for o, _ in out["object"]) and not {"another", "second", "other"} & set(before):
-            continue  # "pick up the apple and put the apple ...": the same apple again
-        two = any(w in ("two", "2", "pair") for w in before)
-        out["object"].append((m, 2 if two else 1))
-    return out
 
 
 # ------------------------------------------------------------- building
@@ -338,18 +203,6 @@ def match_commonsense(text: str, embedder: Any) -> tuple[str | None, float]:
     return (keys[best] if score >= COMMONSENSE_THRESHOLD else None), score
 
 
-def _clauses(tokens: list[str]) -> list[list[str]]:
-    """The instruction cut at punctuation, "then" and "and": "make a snack and then relax" → 2 parts."""
-    out: list[list[str]] = [[]]
-    for w in tokens:
-        if w in (".", ",", ";", ":", "!", "?", "then", "and"):
-            if out[-1]:
-                out.append([])
-        else:
-            out[-1].append(w)
-    return [c for c in out if c]
-
-
 def _abstract(text: str, tokens: list[str], emb: Any | None) -> Goal | None:
     """An abstract goal through :data:`COMMONSENSE`: the whole sentence, else clause by clause.
 
@@ -362,8 +215,8 @@ def _abstract(text: str, tokens: list[str], emb: Any | None) -> Goal | None:
     key, score = match_commonsense(text, emb)
     parts: list[tuple[list[str], str | None, float]] = [(tokens, key, score)] if key is not None else []
     seen: set[str] = {key} if key is not None else set()
-    for clause in _clauses(tokens):
-        toggles = _cues(clause)["toggle"] is not None
+    for clause in clauses(tokens):
+        toggles = find_cues(clause)["toggle"] is not None
         ck, cs = (None, 0.0) if key is not None else match_commonsense(" ".join(clause), emb)
         if ck is not None and ck not in seen:
             parts.append((clause, ck, cs))
@@ -372,8 +225,8 @@ def _abstract(text: str, tokens: list[str], emb: Any | None) -> Goal | None:
             parts.append((clause, None, cs))
     subgoals: list[Goal] = []
     for clause, ck, cs in parts:
-        c_cues = _cues(clause)
-        c_roles = _roles(clause, find_mentions(clause, emb), c_cues)
+        c_cues = find_cues(clause)
+        c_roles = assign_roles(clause, find_mentions(clause, emb), c_cues)
         if ck is None:
             toggle = _toggle_only(text, c_cues, c_roles)
             subgoals += [toggle] if toggle is not None else []

@@ -119,9 +119,8 @@ class OfflineController:
             return Action(kind="done", reason="the plan is complete", completes_step=True)
         self._advance(step, map_view)
         plan = subplan(step, map_view)
-        while self._index < len(plan) and plan[self._index][0] == "open" and self._is_open(plan[self._index][1],
-                                                                                           map_view):
-            self._index += 1  # already open: nothing to do
+        while self._index < len(plan) - 1 and self._satisfied(plan[self._index], map_view):
+            self._index += 1
         if self._index >= len(plan):
             self._index = len(plan) - 1  # the caller keeps asking: repeat the last action
         kind, target = plan[self._index]
@@ -152,7 +151,8 @@ class OfflineController:
 
     def _advance(self, step: PlanStep, view: MapView) -> None:
         """Move along the sub-plan according to the last action's reported result."""
-        key = (step.index, step.text, step.action, step.target, step.receptacle)
+        # the class, not the handle: a step's target turns from "Egg" into "Egg_1" once the egg is seen
+        key = (step.index, step.action, handle_class(step.target or ""), handle_class(step.receptacle or ""))
         if key != self._key:
             self._key, self._index, self._pending, self._failures = key, 0, None, 0
             return
@@ -170,9 +170,23 @@ class OfflineController:
 
     # ---------------------------------------------------------- grounding
     @staticmethod
-    def _is_open(target: str | None, view: MapView) -> bool:
-        obj = view.get(target)
-        return target in view.opened or (obj is not None and obj.is_open is True)
+    def _satisfied(sub: SubAction, view: MapView) -> bool:
+        """A sub-action the agent's own bookkeeping says is already done: skip it.
+
+        Open and already open; put with empty hands (it was put); pick up what
+        is already held. Only these: a toggle leaves no trace the agent can
+        check (the microwave is off both before toggle_on and after toggle_off).
+        """
+        kind, target = sub
+        if kind == "open":
+            obj = view.get(target)
+            return target in view.opened or (obj is not None and obj.is_open is True)
+        if kind == "put":
+            return view.held is None
+        if kind == "pickup":
+            return view.held is not None and target is not None and (
+                view.held == target or handle_class(view.held) == handle_class(target))
+        return False
 
     def _resolve(self, target: str | None, view: MapView, step: PlanStep) -> KnownObjectView | None:
         """The known object a step value names: the handle itself, else the nearest of the class."""

@@ -29,8 +29,9 @@ from pathlib import Path
 from typing import Any
 
 from eif_agent.envs.house.episodes import EPISODE_SUBDIR, benchmark_dir
+from eif_agent.models.embeddings import default_embedder
 from eif_agent.models.goal import Goal
-from eif_agent.models.language import parse_instruction
+from eif_agent.models.language import parse_instruction, prepare
 
 
 def _names(value: str) -> list[str]:
@@ -116,11 +117,17 @@ def score_hard(records: list[dict[str, Any]], goals: list[Goal]) -> dict[str, An
     }
 
 
-def evaluate(root: str | Path | None = None, embedder: Any | None = None) -> dict[str, dict[str, Any]]:
-    """Parse both dev files and score them; raises MissingDataError when the benchmark is absent."""
-    out = {}
-    for split, scorer in (("short_dev", score_short), ("hard_dev", score_hard)):
-        records = load_records(split, root)
-        goals = [parse_instruction(r["instruction"], embedder=embedder) for r in records]
-        out[split] = scorer(records, goals)
-    return out
+def evaluate(root: str | Path | None = None, embedder: Any | None = None,
+             use_embeddings: bool = True) -> dict[str, dict[str, Any]]:
+    """Parse both dev files and score them; raises MissingDataError when the benchmark is absent.
+
+    ``use_embeddings=False`` scores the word rules alone (no paraphrases, no common sense).
+    """
+    splits = {split: load_records(split, root) for split in ("short_dev", "hard_dev")}
+    emb = (embedder or default_embedder()) if use_embeddings else None
+    if emb is not None:
+        prepare([r["instruction"] for records in splits.values() for r in records], emb)
+    scorers = {"short_dev": score_short, "hard_dev": score_hard}
+    return {split: scorers[split](records, [parse_instruction(r["instruction"], embedder=emb,
+                                                              use_embeddings=use_embeddings) for r in records])
+            for split, records in splits.items()}

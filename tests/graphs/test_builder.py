@@ -1,0 +1,179 @@
+"""Graph routing with scripted fakes: which edge is taken when, limits, JSON-safe state."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from typing import Any
+
+from eif_agent.envs.base import Pose
+from eif_agent.graphs.builder import AgentSpec, build_agent
+from eif_agent.graphs.context import AgentContext, Limits
+from eif_agent.models.base import Action, PlanStep
+from eif_agent.tools.session import SessionError
+
+
+@dataclass
+class FakeObjects:
+    opened: frozenset[str] = frozenset()
+
+    def known_objects(self) -> list[Any]:
+        return []
+
+    def get(self, key: str) -> None:
+        return None
+
+    def handle_of(self, key: str) -> str:
+        return key
+
+
+@dataclass
+class FakeMap:
+    objects: FakeObjects = field(default_factory=FakeObjects)
+
+    def known_objects(self) -> list[Any]:
+        return []
+
+    def summary(self, max_items: int = 40) -> str:
+        return "nothing known"
+
+
+@dataclass
+class FakeSession:
+    """Records calls; ``fail`` maps an action kind to the SessionError kind to raise once."""
+
+    fail: dict[str, str] = field(default_factory=dict)
+    calls: list[str] = field(default_factory=list)
+    steps: int = 0
+    map: FakeMap = field(default_factory=FakeMap)
+    pose: Pose = field(default_factory=lambda: Pose(0.0, 0.0))
+    held_handle: str | None = None
+
+    def counters(self) -> dict[str, Any]:
+        return {"steps": self.steps, "metres": 0.0}
+
+    def frontiers(self) -> list[Any]:
+        return []
+
+    def look_around(self) -> int:
+        self.calls.append("look_around")
+        self.steps += 10
+        return 10
+
+    def _maybe_fail(self, kind: str) -> None:
+        self.steps += 1
+        if kind in self.fail:
+            raise SessionError(f"{kind} failed", kind=self.fail.pop(kind))
+
+    def navigate_to_object(self, key: str) -> Any:
+        self.calls.append(f"navigate {key}")
+        self._maybe_fail("navigate")
+        return type("R", (), {"ok": True, "reason": "arrived"})()
+
+    def navigate_to_frontier(self, fid: int) -> Any:
+        self.calls.append(f"explore {fid}")
+        self._maybe_fail("explore")
+        return type("R", (), {"ok": True, "reason": "arrived"})()
+
+    def interact(self, kind: str, key: str) -> Any:
+        self.calls.append(f"{kind} {key}")
+        self._maybe_fail(kind)
+        return type("R", (), {"action": kind, "handle": key})()
+
+
+class ScriptedPlanner:
+    def __init__(self, steps: list[PlanStep]) -> None:
+        self.steps = steps
+        self.calls = 0
+
+    def next_step(self, instruction: str, done_steps: list[PlanStep], map_view: Any) -> PlanStep:
+        self.calls += 1
+        k = len(done_steps)
+        return self.steps[k] if k < len(self.steps) else PlanStep(index=k + 1, text="done", action="done", done=True)
+
+
+class ScriptedController:
+    def __init__(self, actions: list[Action]) -> None:
+        self.actions = list(actions)
+
+    def act(self, step: PlanStep, frontiers: Any, map_view: Any) -> Action:
+        return self.actions.pop(0) if self.actions else Action(kind="done", reason="script ended")
+
+
+STEPS = [PlanStep(index=1, text="Step 1. Pick up the Mug", action="pickup", target="Mug"),
+         PlanStep(index=2, text="Step 2. Put the Mug on the Table", action="put", target="Mug", receptacle="Table")]
+
+
+def run(session: FakeSession, planner: ScriptedPlanner, controller: ScriptedController, **limits: int) -> dict[str, Any]:
+    graph = build_agent(AgentSpec())
+    ctx = AgentContext(session=session, planner=planner, controller=controller, limits=Limits(**limits))
+    return graph.invoke({"instruction": "put the mug on the table"}, context=ctx)
+
+
+def test_happy_path_walks_the_plan_and_ends_done() -> None:
+    session = FakeSession()
+    controller = ScriptedController([
+        Action(kind="navigate", target="Mug_1"), Action(kind="pickup", target="Mug_1", completes_step=True),
+        Action(kind="navigate", target="Table_1"), Action(kind="put", target="Table_1", completes_step=True),
+    ])
+    planner = ScriptedPlanner(STEPS)
+    out = run(session, planner, controller)
+    assert out["status"] == "done"
+    assert session.calls == ["look_around", "navigate Mug_1", "pickup Mug_1", "navigate Table_1", "put Table_1"]
+    assert [s["index"] for s in out["done_steps"]] == [1, 2]
+    assert planner.calls == 3  # two steps, then "done"
+    json.dumps(out)  # the whole state is JSON-safe
+
+
+def test_missing_object_takes_the_replan_edge() -> None:
+    session = FakeSession(fail={"pickup": "unknown_object"})
+    controller = ScriptedController([
+        Action(kind="pickup", target="Cup_1", completes_step=True),
+        Action(kind="pickup", target="Mug_1", completes_step=True),
+        Action(kind="put", target="Table_1", completes_step=True),
+    ])
+    planner = ScriptedPlanner(STEPS)
+    out = run(session, planner, controller)
+    assert out["replans"] == 1 and out["failures"] == 1
+    assert planner.calls == 4  # the failure sent control back to the planner once
+    assert out["status"] == "done"
+
+
+def test_an_ordinary_failure_goes_back_to_the_controller() -> None:
+    session = FakeSession(fail={"navigate": "action_failed"})
+    controller = ScriptedController([
+        Action(kind="navigate", target="Mug_1"), Action(kind="navigate", target="Mug_1"),
+        Action(kind="pickup", target="Mug_1", completes_step=True), Action(kind="put", target="T", completes_step=True),
+    ])
+    planner = ScriptedPlanner(STEPS)
+    out = run(session, planner, controller)
+    assert out["failures"] == 1 and out.get("replans", 0) == 0 and planner.calls == 3
+
+
+def test_limits_end_the_run_with_a_reason() -> None:
+    session = FakeSession()
+    controller = ScriptedController([Action(kind="navigate", target="Mug_1")] * 100)
+    out = run(session, ScriptedPlanner(STEPS), controller, max_actions=20)
+    assert out["status"] == "failed: action limit"
+    class Failing(FakeSession):
+        def navigate_to_object(self, key: str) -> Any:
+            self.steps += 1
+            raise SessionError("blocked", kind="action_failed")
+
+    out = run(Failing(), ScriptedPlanner(STEPS), ScriptedController([Action(kind="navigate", target="M")] * 50),
+              max_failures=3)
+    assert out["status"] == "failed: too many failures"
+
+
+def test_unfindable_object_replans_then_gives_up() -> None:
+    controller = ScriptedController([Action(kind="done", reason="no Mug anywhere")] * 10)
+    planner = ScriptedPlanner(STEPS)
+    out = run(FakeSession(), planner, controller)
+    assert out["status"] == "failed: no Mug anywhere"
+    assert out["replans"] >= 2 and planner.calls >= 3
+
+
+def test_graph_topology() -> None:
+    graph = build_agent(AgentSpec())
+    nodes = set(graph.get_graph().nodes)
+    assert {"observe", "planner", "controller", "act", "check"} <= nodes
