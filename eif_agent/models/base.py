@@ -80,7 +80,8 @@ class Substitution(BaseModel):
     wanted: str  # the class the instruction named
     used: str  # the handle (or class) used instead
     used_type: str
-    reason: str  # "equivalence table" or "embedding similarity 0.62"
+    reason: str  # "equivalence table: ..." or "embedding similarity 0.62 to Cup"
+    why: Literal["absent", "infeasible"] = "absent"  # not found after exploring / cannot take the object
 
 
 class PlanStep(BaseModel):
@@ -160,7 +161,9 @@ class MapView(BaseModel):
     interact with from where it stands; ``None`` means "not told", and
     :data:`DEFAULT_REACH_M` decides. ``exhausted`` tells the planner the
     house has been explored (no frontier is worth visiting), so an unseen
-    class is absent and may be substituted.
+    class is absent and may be substituted. ``unusable`` are handles that
+    failed in ways retrying will not fix (a full receptacle, no pose reaches
+    it; see ``OfflineController.unusable()``): the planner grounds around them.
     """
 
     known_objects: list[KnownObjectView] = Field(default_factory=list)
@@ -173,6 +176,7 @@ class MapView(BaseModel):
     step: int = 0
     in_reach: list[str] | None = None
     exhausted: bool = False
+    unusable: list[str] = Field(default_factory=list)
     last_action_success: bool | None = None
     text: str = ""
 
@@ -218,6 +222,7 @@ class MapView(BaseModel):
         in_reach: Sequence[str] | None = None,
         step: int = 0,
         exhausted: bool = False,
+        unusable: Sequence[str] = (),
         last_action_success: bool | None = None,
     ) -> MapView:
         """Build the view from the agent's :class:`SemanticMap` and frontiers only.
@@ -266,7 +271,7 @@ class MapView(BaseModel):
             toggled_on=[handle(k) for k in toggled_on],
             agent_xz=None if xz is None else (round(xz[0], 3), round(xz[1], 3)),
             step=step, in_reach=None if in_reach is None else [handle(k) for k in in_reach],
-            exhausted=exhausted, last_action_success=last_action_success,
+            exhausted=exhausted, unusable=[handle(k) for k in unusable], last_action_success=last_action_success,
         )
         return view.model_copy(update={"text": view.describe(semantic_map.summary())})
 

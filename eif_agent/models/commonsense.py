@@ -52,7 +52,7 @@ COMMONSENSE: dict[str, CommonsenseEntry] = {
         phrases=("make breakfast", "prepare a morning meal", "I want eggs for breakfast",
                  "cook something for breakfast"),
         subgoals=({"task_type": "pick_heat_then_place_in_recep", "object_candidates": ["Egg", "Bread", "Potato"],
-                   "parent_candidates": list(EATING_SURFACES)},),
+                   "parent_candidates": list(EATING_SURFACES), "treatments": ["heat"]},),
         why="a cooked breakfast is a heated egg or bread served on the table; heating is the one cooking "
             "action the simulator has (the Microwave)",
     ),
@@ -65,7 +65,7 @@ COMMONSENSE: dict[str, CommonsenseEntry] = {
     "meal": CommonsenseEntry(
         phrases=("cook dinner", "prepare a hot meal", "make lunch", "cook some food", "warm up some food"),
         subgoals=({"task_type": "pick_heat_then_place_in_recep", "object_candidates": ["Potato", "Egg", "Tomato",
-                   "Bread"], "parent_candidates": list(EATING_SURFACES)},),
+                   "Bread"], "parent_candidates": list(EATING_SURFACES), "treatments": ["heat"]},),
         why="a hot meal is heated food on the table",
     ),
     "salad": CommonsenseEntry(
@@ -85,7 +85,7 @@ COMMONSENSE: dict[str, CommonsenseEntry] = {
     "dishes": CommonsenseEntry(
         phrases=("wash the dishes", "clean the plates", "do the washing up", "rinse the cups"),
         subgoals=({"task_type": "pick_clean_then_place_in_recep", "object_candidates": ["Plate", "Bowl", "Mug",
-                   "Cup"], "parent_candidates": ["CounterTop", "DiningTable"]},),
+                   "Cup"], "parent_candidates": ["CounterTop", "DiningTable"], "treatments": ["clean"]},),
         why="dishes are the dirtyable tableware (catalog: Bowl, Cup, Mug, Plate); washed in the sink and set "
             "down on the counter",
     ),

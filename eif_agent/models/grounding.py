@@ -12,9 +12,13 @@ Three cases, in order (the paper's claim is the third):
    use, first from :data:`~eif_agent.models.commonsense.EQUIVALENTS` (a Mug
    for a Cup, a SideTable for a CoffeeTable), else the seen class nearest
    in the sentence encoder's space with cosine ≥ :data:`SUBSTITUTE_THRESHOLD`.
-   Either way the stand-in must afford the role (pickupable to carry, a
-   receptacle that accepts the carried type to put on, a knife to slice, a
-   switch to toggle), because similar words are not always similar uses:
+   The same happens at once, without waiting for exploration, when no class
+   the role names can take the carried object at all (a Sofa never takes
+   an Apple in ALFRED's table): then the most similar seen receptacle that
+   can is used, whatever its similarity. Either way the stand-in must
+   afford the role (pickupable to carry, a receptacle that accepts the
+   carried type to put on, a knife to slice, a switch to toggle), because
+   similar words are not always similar uses:
    "coffee table" is nearer "coffee machine" (0.68) than "side table" (0.59).
 """
 
@@ -41,13 +45,17 @@ class Role:
     """One thing a plan needs: the classes that would do (best first) and what it must afford.
 
     ``holds`` names the object role a receptacle must accept (the parent of
-    "put the apple on the table" must receive whatever the apple role became).
+    "put the apple on the table" must receive whatever the apple role became);
+    ``must_fit`` the appliances an object's treatments put it in, so a
+    stand-in for a Bottle to chill must fit in the Fridge (a SoapBottle,
+    similar as the words are, does not).
     """
 
     name: str
     classes: tuple[str, ...]
     kind: RoleKind
     holds: str | None = None
+    must_fit: tuple[str, ...] = ()  # appliances a carried object must go into (heat: Microwave, ...)
 
 
 @dataclass(frozen=True)
@@ -74,7 +82,8 @@ def _affords(cls: str, role: Role, carried: str | None) -> bool:
     except UnknownObjectTypeError:
         return False
     if role.kind == "object":
-        return spec.pickupable
+        return spec.pickupable and all(a not in default_catalog() or default_catalog().get(a).accepts(cls)
+                                       for a in role.must_fit)
     if role.kind == "receptacle":
         return spec.receptacle and (carried is None or spec.accepts(carried) or carried not in default_catalog())
     if role.kind == "tool":
@@ -104,6 +113,9 @@ def ground(
         value = bound[role.name]
         return Grounding(value, type_of(value, view), view.get(value) is not None or value == view.held)
     exclude = [bound[r] for r in object_roles if r in bound and r != role.name] if role.kind == "object" else []
+    exclude = [*exclude, *view.unusable]
+    if any(view.of_type(c) for c in role.classes) and not any(view.of_type(c, exclude) for c in role.classes):
+        absent = True  # every instance seen is unusable (full, out of reach): as good as absent
     carried = type_of(bound[role.holds], view) if role.holds and role.holds in bound else None
     if role.kind == "object" and view.held and view.held not in exclude:
         held_type = type_of(view.held, view)
@@ -113,12 +125,23 @@ def ground(
         found = [o for o in view.of_type(cls, exclude) if _fits(o, role, carried)]
         if found:
             return Grounding(found[0].handle, found[0].object_type, True, alternatives=role.classes)
-    if not absent:
+    # "put the apple on the sofa": no class named can take what is carried, so waiting for one is pointless
+    infeasible = role.kind == "receptacle" and carried in default_catalog() and not any(
+        _affords(c, role, carried) for c in role.classes)
+    if not absent and not infeasible:
         return Grounding(role.classes[0], role.classes[0], False, alternatives=role.classes[1:])
-    sub = substitute(role, view, exclude, carried, embedder)
+    sub = substitute(role, view, exclude, carried, embedder, min_similarity=-1.0 if infeasible else None)
+    if sub is not None and infeasible:
+        sub = sub.model_copy(update={"reason": f"{_a(role.classes[0])} does not take {_a(str(carried))}; {sub.reason}",
+                                     "why": "infeasible"})
     if sub is not None:
         return Grounding(sub.used, sub.used_type, True, substitution=sub)
     return Grounding(role.classes[0], role.classes[0], False, alternatives=role.classes[1:])
+
+
+def _a(name: str) -> str:
+    """ "a Sofa", "an Apple"."""
+    return f"{'an' if name[:1].lower() in 'aeiou' else 'a'} {name}"
 
 
 def _fits(obj: KnownObjectView, role: Role, carried: str | None) -> bool:
@@ -129,16 +152,24 @@ def _fits(obj: KnownObjectView, role: Role, carried: str | None) -> bool:
 
 
 def substitute(
-    role: Role, view: MapView, exclude: Sequence[str], carried: str | None, embedder: Any | None
+    role: Role, view: MapView, exclude: Sequence[str], carried: str | None, embedder: Any | None,
+    min_similarity: float | None = None,
 ) -> Substitution | None:
-    """A seen object that serves the role's use, by the equivalence table, then by embedding."""
+    """A seen object that serves the role's use, by the equivalence table, then by embedding.
+
+    ``min_similarity`` defaults to :data:`SUBSTITUTE_THRESHOLD`; the caller
+    lowers it when the request cannot be met as stated (no named receptacle
+    accepts the carried type), where the nearest feasible stand-in is better
+    than none.
+    """
+    threshold = SUBSTITUTE_THRESHOLD if min_similarity is None else min_similarity
     wanted = role.classes[0]
     for want in role.classes:
         for eq in EQUIVALENTS.get(want, ()):
             found = [o for o in view.of_type(eq, exclude) if _affords(o.object_type, role, carried)]
             if found:
                 return Substitution(wanted=wanted, used=found[0].handle, used_type=found[0].object_type,
-                                    reason=f"equivalence table: a {eq} serves the use of a {want}")
+                                    reason=f"equivalence table: {_a(eq)} serves the use of {_a(want)}")
     if embedder is None or role.kind == "appliance":
         return None
     seen = [c for c in view.classes() if c not in role.classes and _affords(c, role, carried)
@@ -149,7 +180,7 @@ def substitute(
     wanted_v, seen_v = vecs[: len(role.classes)], vecs[len(role.classes):]
     sims = (seen_v @ wanted_v.T).max(axis=1)
     best = int(sims.argmax())
-    if float(sims[best]) < SUBSTITUTE_THRESHOLD:
+    if float(sims[best]) < threshold:
         return None
     obj = view.of_type(seen[best], exclude)[0]
     return Substitution(wanted=wanted, used=obj.handle, used_type=obj.object_type,

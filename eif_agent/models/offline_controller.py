@@ -20,7 +20,9 @@ stay there". This backend decides the same thing by rule:
   ``relevance − DISTANCE_WEIGHT · distance_m``, where relevance is the
   cosine between the frontier's mean map token and the target's text
   embedding in context (:meth:`OfflineController.query_vectors`; the map's
-  features come from the same encoder, so the space is shared). With nothing left to open or explore it says ``done`` with
+  features come from the same encoder, so the space is shared). With no
+  frontier left, a seen closed door is opened (rooms behind a closed door
+  show no frontier). With nothing left to open or explore it says ``done`` with
   the reason.
 
 Progress through a sub-plan is the only state: the controller advances when
@@ -57,6 +59,9 @@ from eif_agent.models.grounding import type_of
 DISTANCE_WEIGHT = 0.03
 #: Failed open/close/toggle attempts after which the sub-plan moves on.
 STATE_RETRIES = 2
+#: Failed walks to (or openings of) a search candidate, or walks to a frontier, after which the
+#: search stops proposing it: the map offers no pose to reach it, so asking again only loops.
+FAIL_LIMIT = 2
 _STATE_ACTIONS = frozenset({"open", "close", "toggle_on", "toggle_off"})
 
 SubAction = tuple[str, str | None]
@@ -107,14 +112,37 @@ class OfflineController:
         self._pending: int | None = None
         self._failures = 0
         self._queries: dict[str, np.ndarray] = {}
+        self._last: tuple[str, Any] | None = None
+        self._failed: dict[tuple[str, Any], int] = {}
 
     def reset(self) -> None:
-        """Forget sub-plan progress (a new episode)."""
+        """Forget sub-plan progress and failed search moves (a new episode)."""
         self._key, self._index, self._pending, self._failures = None, 0, None, 0
+        self._last, self._failed = None, {}
 
     # --------------------------------------------------------------- main
     def act(self, step: PlanStep, frontiers: Sequence[Any], map_view: MapView) -> Action:
         """One action for ``step`` (see module docstring)."""
+        if map_view.last_action_success is False and self._last is not None:
+            self._failed[self._last] = self._failed.get(self._last, 0) + 1
+        action = self._decide(step, frontiers, map_view)
+        self._last = (action.kind, action.frontier_id if action.kind == "explore" else action.target)
+        return action
+
+    def unusable(self) -> list[str]:
+        """Handles this controller stopped trying (failed :data:`FAIL_LIMIT` times to reach, open or put on).
+
+        Feed them back as ``MapView.unusable`` so the planner grounds the role
+        in another instance, or substitutes (a full Dresser → a SideTable).
+        """
+        out = {t for (k, t), n in self._failed.items() if n >= FAIL_LIMIT and k in ("navigate", "put", "open")}
+        return sorted(t for t in out if isinstance(t, str))
+
+    def _given_up(self, *keys: tuple[str, Any]) -> bool:
+        """Whether these (kind, target) actions failed :data:`FAIL_LIMIT` times: a search stops trying them."""
+        return sum(self._failed.get(k, 0) for k in keys) >= FAIL_LIMIT
+
+    def _decide(self, step: PlanStep, frontiers: Sequence[Any], map_view: MapView) -> Action:
         if step.done or step.action == "done":
             return Action(kind="done", reason="the plan is complete", completes_step=True)
         self._advance(step, map_view)
@@ -134,6 +162,21 @@ class OfflineController:
                     return Action(kind="navigate", target=holder.handle, reason=f"walk back to {holder.handle}")
                 return self._interact(kind, str(target), final, step, map_view)
             return self._search(handle_class(target or ""), step.alternatives, frontiers, map_view)
+        if kind == "put" and self._given_up(("put", obj.handle)):  # "no valid positions": it is full
+            others = [o for o in self._matches(target, map_view, step)
+                      if o.handle != obj.handle and not self._given_up(("put", o.handle))]
+            obj = others[0] if others else obj
+        if self._given_up(("navigate", obj.handle)) and not map_view.reachable(obj.handle, self.reach_m):
+            others = [o for o in self._matches(target, map_view, step)
+                      if o.handle != obj.handle and not self._given_up(("navigate", o.handle))]
+            if others:
+                obj = others[0]  # another instance of the class may be reachable
+            else:
+                self._failed.pop(("navigate", obj.handle), None)  # look from elsewhere, then try again
+                explore = self._explore(handle_class(obj.handle), step.alternatives, frontiers, map_view,
+                                        why=f"no pose reaches {obj.handle} yet")
+                if explore is not None:
+                    return explore
         if kind == "navigate":
             done = map_view.reachable(obj.handle, self.reach_m)
             return Action(kind="navigate", target=obj.handle, completes_step=True,
@@ -190,16 +233,19 @@ class OfflineController:
 
     def _resolve(self, target: str | None, view: MapView, step: PlanStep) -> KnownObjectView | None:
         """The known object a step value names: the handle itself, else the nearest of the class."""
+        found = self._matches(target, view, step)
+        return found[0] if found else None
+
+    @staticmethod
+    def _matches(target: str | None, view: MapView, step: PlanStep) -> list[KnownObjectView]:
+        """Known objects a step value may mean, best first: the handle, then its class (and the step's
+        alternatives, for the step's own target), nearest first."""
         if target is None:
-            return None
-        obj = view.get(target)
-        if obj is not None:
-            return obj
-        for cls in (target, *step.alternatives) if target == step.target else (target,):
-            found = view.of_type(cls)
-            if found:
-                return found[0]
-        return None
+            return []
+        exact = [o for o in (view.get(target),) if o is not None]
+        classes = (handle_class(target), *step.alternatives) if target == step.target else (handle_class(target),)
+        rest = [o for c in classes for o in view.of_type(c) if o.handle != target]
+        return exact + rest
 
     def _embedder(self) -> Any | None:
         return (self.embedder or default_embedder()) if self.use_embeddings else None
@@ -216,6 +262,8 @@ class OfflineController:
                 continue
             if o.handle in view.searched or o.handle in view.opened:
                 continue
+            if self._given_up(("navigate", o.handle), ("open", o.handle)):
+                continue  # no pose reaches it, or it will not open: look elsewhere
             if wanted & set(spec.receives) & STORAGE.get(spec.name, frozenset()):
                 best.append(o)
         return min(best, key=lambda o: (o.distance_m, o.handle)) if best else None
@@ -273,6 +321,16 @@ class OfflineController:
             out[i] = rel.get(i, neutral) - self.distance_weight * dist
         return out
 
+    def _explore(self, target: str, alternatives: Sequence[str], frontiers: Sequence[Any], view: MapView,
+                 why: str) -> Action | None:
+        """Explore the best-scoring frontier for the target, or None when none is left."""
+        scores = self.frontier_scores([c for c in (target, *alternatives) if c], frontiers, view)
+        scores = {i: v for i, v in scores.items() if not self._given_up(("explore", i))}
+        if not scores:
+            return None
+        best = max(scores, key=lambda i: (scores[i], -i))
+        return Action(kind="explore", frontier_id=best, reason=f"{why}; frontier {best} scores {scores[best]:.3f}")
+
     def _search(self, target: str, alternatives: Sequence[str], frontiers: Sequence[Any], view: MapView) -> Action:
         """Find an unseen target: open where it is usually kept, else explore the best frontier."""
         box = self.hidden_in(target, alternatives, view)
@@ -281,9 +339,14 @@ class OfflineController:
             if view.reachable(box.handle, self.reach_m):
                 return Action(kind="open", target=box.handle, reason=why)
             return Action(kind="navigate", target=box.handle, reason=why + "; walk to it first")
-        scores = self.frontier_scores([c for c in (target, *alternatives) if c], frontiers, view)
-        if scores:
-            best = max(scores, key=lambda i: (scores[i], -i))
-            return Action(kind="explore", frontier_id=best,
-                          reason=f"{target} is not on the map; frontier {best} scores {scores[best]:.3f}")
+        explore = self._explore(target, alternatives, frontiers, view, why=f"{target} is not on the map")
+        if explore is not None:
+            return explore
+        doors = [o for o in view.of_type("Doorway") if o.handle not in view.opened and o.handle not in view.searched
+                 and not self._given_up(("navigate", o.handle), ("open", o.handle))]
+        if doors:  # a closed door hides the rest of the house: no frontier shows behind it
+            why = f"{target} is not on the map and nothing is left to explore; {doors[0].handle} may lead on"
+            if view.reachable(doors[0].handle, self.reach_m):
+                return Action(kind="open", target=doors[0].handle, reason=why)
+            return Action(kind="navigate", target=doors[0].handle, reason=why + "; walk to it first")
         return Action(kind="done", reason=f"no {target} on the map, nothing left to open or explore")

@@ -73,8 +73,12 @@ def expand(goal: Goal) -> tuple[list[Proto], dict[str, Role]]:
     for k, unit in enumerate(goal.units()):
         sfx = "" if k == 0 else str(k + 1)
 
-        def role(name: str, classes: Sequence[str], kind: Any, holds: str | None = None, s: str = sfx) -> str:
-            roles[name + s] = Role(name + s, tuple(classes), kind, None if holds is None else holds + s)
+        fits = tuple(APPLIANCE[t][0] for t in unit.treatments)
+
+        def role(name: str, classes: Sequence[str], kind: Any, holds: str | None = None, s: str = sfx,
+                 f: tuple[str, ...] = fits) -> str:
+            must = f if kind == "object" and name in ("object", "piece") else ()
+            roles[name + s] = Role(name + s, tuple(classes), kind, None if holds is None else holds + s, must)
             return name + s
 
         def go(action: StepAction, target: str, receptacle: str | None = None) -> None:
@@ -162,7 +166,9 @@ class OfflinePlanner:
         sub = next((g.substitution or subs.get(n) for n, g in ((proto.target, target), (proto.receptacle, rec))
                     if g is not None and (g.substitution or subs.get(n or ""))), None)
         text = f"Step {k + 1}. {_text(proto.action, target, rec)}"
-        if sub is not None:
+        if sub is not None and sub.why == "infeasible":
+            text += f" ({sub.reason.split(';')[0]}; the {sub.used_type} serves instead)"
+        elif sub is not None:
             text += f" (no {sub.wanted} found; the {sub.used_type} serves the same use)"
         return PlanStep(
             index=k + 1, text=text, action=proto.action,

@@ -90,11 +90,12 @@ def test_heat_walks_the_alfred_expansion(controller: OfflineController) -> None:
     s = step("heat", "Potato_1", "Microwave_1")
     mv = MapView(known_objects=[obj("Microwave_1", 0.7, is_open=False)], held="Potato_1")
     kinds = []
-    for _ in range(8):
+    for _ in range(8):  # the caller's bookkeeping after each successful action
         act = controller.act(s, [], mv)
         kinds.append((act.kind, act.target, act.completes_step))
         opened = ["Microwave_1"] if act.kind == "open" else ([] if act.kind == "close" else mv.opened)
-        mv = mv.model_copy(update={"last_action_success": True, "opened": opened})
+        held = {"put": None, "pickup": "Potato_1"}.get(act.kind, mv.held)
+        mv = mv.model_copy(update={"last_action_success": True, "opened": opened, "held": held})
     assert kinds == [("open", "Microwave_1", False), ("put", "Microwave_1", False), ("close", "Microwave_1", False),
                      ("toggle_on", "Microwave_1", False), ("toggle_off", "Microwave_1", False),
                      ("open", "Microwave_1", False), ("pickup", "Potato_1", False), ("close", "Microwave_1", True)]
@@ -122,8 +123,33 @@ def test_clean_toggles_the_faucet_by_the_basin(controller: OfflineController) ->
     s = step("clean", "Mug_1", "SinkBasin_1")
     mv = MapView(known_objects=[obj("SinkBasin_1", 0.5), obj("Faucet_1", 0.6)], held="Mug_1",
                  last_action_success=True)
-    kinds = [controller.act(s, [], mv).kind for _ in range(4)]
+    kinds = []
+    for _ in range(4):
+        kinds.append(controller.act(s, [], mv).kind)
+        mv = mv.model_copy(update={"held": {"put": None, "pickup": "Mug_1"}.get(kinds[-1], mv.held)})
     assert kinds == ["put", "toggle_on", "toggle_off", "pickup"]
+
+
+def test_skips_what_is_already_done(controller: OfflineController) -> None:
+    s = step("cool", "Apple_1", "Fridge_1")
+    mv = MapView(known_objects=[obj("Fridge_1", 0.7), obj("Apple_1", 0.7)], opened=["Fridge_1"], held=None)
+    assert controller.act(s, [], mv).kind == "close"  # open and put are done: the apple is already inside
+
+
+def test_gives_up_on_a_receptacle_it_cannot_reach(controller: OfflineController) -> None:
+    views = [FrontierView(id=3, label="A", centroid_xz=(0, 0), size=60, distance_m=6.0)]
+    mv = MapView(known_objects=[obj("Fridge_1", 3.0, is_open=False)], frontiers=views, step=1)
+    assert controller.act(step("navigate", "Egg"), [], mv).target == "Fridge_1"
+    failed = mv.model_copy(update={"last_action_success": False})
+    assert controller.act(step("navigate", "Egg"), [], failed).target == "Fridge_1"
+    act = controller.act(step("navigate", "Egg"), [], failed)  # two failed walks: look elsewhere
+    assert (act.kind, act.frontier_id) == ("explore", 3)
+
+
+def test_a_closed_door_is_opened_when_nothing_is_left(controller: OfflineController) -> None:
+    mv = MapView(known_objects=[obj("Doorway_1", 0.5)], step=3)
+    act = controller.act(step("navigate", "Bed"), [], mv)
+    assert (act.kind, act.target) == ("open", "Doorway_1")
 
 
 def test_done_and_nothing_left(controller: OfflineController) -> None:

@@ -106,6 +106,7 @@ def test_receptacle_substitute_must_accept_the_object(planner: OfflinePlanner) -
     steps = run(planner, "Put the book on the coffee table", mv)
     put = steps[3]
     assert put.receptacle == "SideTable_1" and put.substitution.wanted == "CoffeeTable"
+    assert put.text.endswith("Put the Book on the SideTable (no CoffeeTable found; the SideTable serves the same use)")
 
 
 def test_no_substitute_without_a_fitting_object(planner: OfflinePlanner) -> None:
@@ -130,3 +131,12 @@ def test_patience_turns_unseen_into_absent(embedder) -> None:
 def test_plain_string_done_steps_are_accepted(planner: OfflinePlanner) -> None:
     step = planner.next_step("Move the tomato to the dining table", ["Step 1. Go to the Tomato"], view())
     assert step.index == 2 and step.action == "pickup"
+
+
+def test_a_receptacle_that_cannot_take_the_object_is_replaced_at_once(planner: OfflinePlanner) -> None:
+    # ALFRED's table: a Sofa takes no Apple; the house is not explored yet, yet waiting would not help
+    mv = view(obj("Apple_1", 1.0), obj("Sofa_1", 2.0), obj("CoffeeTable_1", 3.0))
+    steps = run(planner, "Put the apple on the sofa", mv)
+    put = steps[3]
+    assert put.receptacle == "CoffeeTable_1" and put.substitution.why == "infeasible"
+    assert "a Sofa does not take an Apple; the CoffeeTable serves instead" in put.text
