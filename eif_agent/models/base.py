@@ -81,7 +81,8 @@ class Substitution(BaseModel):
     used: str  # the handle (or class) used instead
     used_type: str
     reason: str  # "equivalence table: ..." or "embedding similarity 0.62 to Cup"
-    why: Literal["absent", "infeasible"] = "absent"  # not found after exploring / cannot take the object
+    why: Literal["absent", "infeasible", "unusable"] = "absent"
+    """not found after exploring / cannot take the object / every instance seen failed (full, unreachable)"""
 
 
 class PlanStep(BaseModel):

@@ -168,7 +168,7 @@ EQUIVALENTS: dict[str, tuple[str, ...]] = {
 #: Openable receptacle → objects it usually hides (intersected with the catalog's ``receives``).
 STORAGE: dict[str, frozenset[str]] = {
     "Fridge": frozenset({*FOOD, "WineBottle", "Bottle"}),
-    "Cabinet": frozenset({"Bowl", "Cup", "Mug", "Plate", "Pot", "Pan", "Kettle", "WineBottle", "SoapBottle",
+    "Cabinet": frozenset({"Bowl", "Cup", "Mug", "Plate", "Pot", "Pan", "Kettle", "WineBottle", "Bottle", "SoapBottle",
                           "SprayBottle", "DishSponge", "TissueBox", "ToiletPaper", "Vase", "Candle"}),
     "Drawer": frozenset({"Knife", "ButterKnife", "Fork", "Spoon", "Spatula", "Ladle", "Pen", "Pencil",
                          "KeyChain", "CreditCard", "CD", "Watch", "CellPhone", "RemoteControl", "Cloth",

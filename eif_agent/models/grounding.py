@@ -15,7 +15,9 @@ Three cases, in order (the paper's claim is the third):
    The same happens at once, without waiting for exploration, when no class
    the role names can take the carried object at all (a Sofa never takes
    an Apple in ALFRED's table): then the most similar seen receptacle that
-   can is used, whatever its similarity. Either way the stand-in must
+   can is used, whatever its similarity; likewise once exploration is
+   done and every instance seen proved unusable (``MapView.unusable``: a
+   full Dresser). Either way the stand-in must
    afford the role (pickupable to carry, a receptacle that accepts the
    carried type to put on, a knife to slice, a switch to toggle), because
    similar words are not always similar uses:
@@ -105,17 +107,17 @@ def ground(
     """Resolve ``role`` against ``view`` (see module docstring).
 
     ``bound`` holds the groundings already made (from the done steps); a
-    bound role stays bound. ``absent`` says an unseen class may be
+    bound role stays bound unless the caller marked its handle unusable. ``absent`` says an unseen class may be
     replaced. ``object_roles`` are the other carried roles, whose handles
     this one must not reuse.
     """
-    if role.name in bound:
+    if role.name in bound and bound[role.name] not in view.unusable:
         value = bound[role.name]
         return Grounding(value, type_of(value, view), view.get(value) is not None or value == view.held)
     exclude = [bound[r] for r in object_roles if r in bound and r != role.name] if role.kind == "object" else []
     exclude = [*exclude, *view.unusable]
-    if any(view.of_type(c) for c in role.classes) and not any(view.of_type(c, exclude) for c in role.classes):
-        absent = True  # every instance seen is unusable (full, out of reach): as good as absent
+    # every instance seen failed (full, out of reach): look for another while exploring, then substitute
+    blocked = any(view.of_type(c) for c in role.classes) and not any(view.of_type(c, exclude) for c in role.classes)
     carried = type_of(bound[role.holds], view) if role.holds and role.holds in bound else None
     if role.kind == "object" and view.held and view.held not in exclude:
         held_type = type_of(view.held, view)
@@ -130,7 +132,10 @@ def ground(
         _affords(c, role, carried) for c in role.classes)
     if not absent and not infeasible:
         return Grounding(role.classes[0], role.classes[0], False, alternatives=role.classes[1:])
-    sub = substitute(role, view, exclude, carried, embedder, min_similarity=-1.0 if infeasible else None)
+    anything = infeasible or blocked  # the request cannot be met as stated: the nearest feasible stand-in
+    sub = substitute(role, view, exclude, carried, embedder, min_similarity=-1.0 if anything else None)
+    if sub is not None and blocked and not infeasible:
+        sub = sub.model_copy(update={"why": "unusable"})
     if sub is not None and infeasible:
         sub = sub.model_copy(update={"reason": f"{_a(role.classes[0])} does not take {_a(str(carried))}; {sub.reason}",
                                      "why": "infeasible"})

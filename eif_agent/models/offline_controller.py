@@ -21,8 +21,9 @@ stay there". This backend decides the same thing by rule:
   cosine between the frontier's mean map token and the target's text
   embedding in context (:meth:`OfflineController.query_vectors`; the map's
   features come from the same encoder, so the space is shared). With no
-  frontier left, a seen closed door is opened (rooms behind a closed door
-  show no frontier). With nothing left to open or explore it says ``done`` with
+  frontier left, any seen unopened receptacle that *can* hold it is opened
+  (a cup left in the microwave), then a seen closed door (rooms behind a
+  closed door show no frontier). With nothing left to open or explore it says ``done`` with
   the reason.
 
 Progress through a sub-plan is the only state: the controller advances when
@@ -114,17 +115,20 @@ class OfflineController:
         self._queries: dict[str, np.ndarray] = {}
         self._last: tuple[str, Any] | None = None
         self._failed: dict[tuple[str, Any], int] = {}
+        self._open: dict[str, bool] = {}  # handle -> open, from this controller's own opens and closes
 
     def reset(self) -> None:
         """Forget sub-plan progress and failed search moves (a new episode)."""
         self._key, self._index, self._pending, self._failures = None, 0, None, 0
-        self._last, self._failed = None, {}
+        self._last, self._failed, self._open = None, {}, {}
 
     # --------------------------------------------------------------- main
     def act(self, step: PlanStep, frontiers: Sequence[Any], map_view: MapView) -> Action:
         """One action for ``step`` (see module docstring)."""
         if map_view.last_action_success is False and self._last is not None:
             self._failed[self._last] = self._failed.get(self._last, 0) + 1
+        elif self._last is not None and self._last[0] in ("open", "close"):
+            self._open[str(self._last[1])] = self._last[0] == "open"  # what this controller itself did
         action = self._decide(step, frontiers, map_view)
         self._last = (action.kind, action.frontier_id if action.kind == "explore" else action.target)
         return action
@@ -212,15 +216,19 @@ class OfflineController:
         self._pending = None
 
     # ---------------------------------------------------------- grounding
-    @staticmethod
-    def _satisfied(sub: SubAction, view: MapView) -> bool:
+    def _satisfied(self, sub: SubAction, view: MapView) -> bool:
         """A sub-action the agent's own bookkeeping says is already done: skip it.
 
-        Open and already open; put with empty hands (it was put); pick up what
-        is already held. Only these: a toggle leaves no trace the agent can
-        check (the microwave is off both before toggle_on and after toggle_off).
+        Open and already open, close and already closed (what this controller
+        opened or closed itself first: a caller's ``opened`` may be the map's
+        sticky ever-opened set); put with empty hands (it was put); pick up
+        what is already held. Not toggles: a toggle leaves no trace the agent
+        can check (the microwave is off both before toggle_on and after
+        toggle_off).
         """
         kind, target = sub
+        if kind in ("open", "close") and target in self._open:
+            return self._open[target] == (kind == "open")
         if kind == "open":
             obj = view.get(target)
             return target in view.opened or (obj is not None and obj.is_open is True)
@@ -244,15 +252,21 @@ class OfflineController:
             return []
         exact = [o for o in (view.get(target),) if o is not None]
         classes = (handle_class(target), *step.alternatives) if target == step.target else (handle_class(target),)
-        rest = [o for c in classes for o in view.of_type(c) if o.handle != target]
+        rest = [o for c in classes for o in view.of_type(c, view.unusable) if o.handle != target]
         return exact + rest
 
     def _embedder(self) -> Any | None:
         return (self.embedder or default_embedder()) if self.use_embeddings else None
 
     # ------------------------------------------------------------- search
-    def hidden_in(self, target: str, alternatives: Sequence[str], view: MapView) -> KnownObjectView | None:
-        """The nearest seen, never-opened receptacle that usually keeps ``target`` (see module docstring)."""
+    def hidden_in(self, target: str, alternatives: Sequence[str], view: MapView,
+                  usual: bool = True) -> KnownObjectView | None:
+        """The nearest seen, never-opened receptacle that usually keeps ``target`` (see module docstring).
+
+        ``usual=False`` drops the :data:`STORAGE` prior and keeps only the
+        catalog's ``receives``: the last places to look before giving up (a
+        cup left in the microwave).
+        """
         cat = default_catalog()
         wanted = {c for c in (target, *alternatives) if c}
         best = []
@@ -264,7 +278,8 @@ class OfflineController:
                 continue
             if self._given_up(("navigate", o.handle), ("open", o.handle)):
                 continue  # no pose reaches it, or it will not open: look elsewhere
-            if wanted & set(spec.receives) & STORAGE.get(spec.name, frozenset()):
+            usually = STORAGE.get(spec.name, frozenset()) if usual else spec.receives
+            if wanted & set(spec.receives) & usually:
                 best.append(o)
         return min(best, key=lambda o: (o.distance_m, o.handle)) if best else None
 
@@ -342,6 +357,12 @@ class OfflineController:
         explore = self._explore(target, alternatives, frontiers, view, why=f"{target} is not on the map")
         if explore is not None:
             return explore
+        box = self.hidden_in(target, alternatives, view, usual=False)
+        if box is not None:
+            why = f"{target} is not on the map and nothing is left to explore; a {box.object_type} can hold one"
+            if view.reachable(box.handle, self.reach_m):
+                return Action(kind="open", target=box.handle, reason=why)
+            return Action(kind="navigate", target=box.handle, reason=why + "; walk to it first")
         doors = [o for o in view.of_type("Doorway") if o.handle not in view.opened and o.handle not in view.searched
                  and not self._given_up(("navigate", o.handle), ("open", o.handle))]
         if doors:  # a closed door hides the rest of the house: no frontier shows behind it

@@ -168,6 +168,8 @@ class OfflinePlanner:
         text = f"Step {k + 1}. {_text(proto.action, target, rec)}"
         if sub is not None and sub.why == "infeasible":
             text += f" ({sub.reason.split(';')[0]}; the {sub.used_type} serves instead)"
+        elif sub is not None and sub.why == "unusable":
+            text += f" (the {sub.wanted} cannot be used; the {sub.used_type} serves the same use)"
         elif sub is not None:
             text += f" (no {sub.wanted} found; the {sub.used_type} serves the same use)"
         return PlanStep(

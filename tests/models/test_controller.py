@@ -165,3 +165,35 @@ def test_deterministic(embedder) -> None:
     mv = MapView(frontiers=views, step=2)
     a = [OfflineController(embedder=embedder).act(step("navigate", "SoapBar"), fs, mv) for _ in range(2)]
     assert a[0] == a[1] and a[0].model_dump_json() == a[1].model_dump_json()
+
+
+def test_last_resort_looks_in_any_receptacle_that_can_hold_it(controller: OfflineController) -> None:
+    # a Cup is not usually kept in a Microwave, but with nothing left to explore it is worth a look
+    mv = MapView(known_objects=[obj("Microwave_1", 0.9, is_open=False)], step=5)
+    act = controller.act(step("navigate", "Cup"), [], mv)
+    assert (act.kind, act.target) == ("open", "Microwave_1") and "can hold" in act.reason
+
+
+def test_reports_what_it_gave_up_on(controller: OfflineController) -> None:
+    s = step("put", "Cup_1", "Dresser_1")
+    mv = MapView(known_objects=[obj("Dresser_1", 0.5)], held="Cup_1")
+    controller.act(s, [], mv)
+    failed = mv.model_copy(update={"last_action_success": False})
+    controller.act(s, [], failed)
+    controller.act(s, [], failed)
+    assert controller.unusable() == ["Dresser_1"]
+
+
+def test_heat_survives_a_caller_that_reports_little(controller: OfflineController) -> None:
+    # the caller passes the map's sticky ever-opened set and no action results: the controller's
+    # own record of what it opened and closed keeps the second "open" in the sequence
+    s = step("heat", "Potato_1", "Microwave_1")
+    mv = MapView(known_objects=[obj("Microwave_1", 0.7)], held="Potato_1")
+    kinds = []
+    for _ in range(8):
+        act = controller.act(s, [], mv)
+        kinds.append(act.kind)
+        held = {"put": None, "pickup": "Potato_1"}.get(act.kind, mv.held)
+        sticky = ["Microwave_1"] if "open" in kinds else []
+        mv = mv.model_copy(update={"held": held, "opened": sticky})
+    assert kinds == ["open", "put", "close", "toggle_on", "toggle_off", "open", "pickup", "close"]

@@ -140,3 +140,19 @@ def test_a_receptacle_that_cannot_take_the_object_is_replaced_at_once(planner: O
     put = steps[3]
     assert put.receptacle == "CoffeeTable_1" and put.substitution.why == "infeasible"
     assert "a Sofa does not take an Apple; the CoffeeTable serves instead" in put.text
+
+
+def test_a_stand_in_must_survive_the_treatment(planner: OfflinePlanner) -> None:
+    # "bottle" is near "soap bottle" in words, but a SoapBottle cannot go into the Fridge to chill
+    mv = view(obj("SoapBottle_1", 1.0), obj("WineBottle_1", 4.0), exhausted=True)
+    step = planner.next_step("Chill a bottle", [], mv)
+    assert step.target == "WineBottle_1" and step.substitution.used_type == "WineBottle"
+
+
+def test_unusable_receptacle_is_replaced(planner: OfflinePlanner) -> None:
+    mv = view(obj("Cup_1", 1.0), obj("Dresser_1", 2.0), obj("SideTable_1", 3.0), exhausted=True)
+    done = run(planner, "Put the cup on the dresser", mv)[:3]  # went to Dresser_1, which proved full
+    full = mv.model_copy(update={"unusable": ["Dresser_1"]})
+    put = planner.next_step("Put the cup on the dresser", done, full)
+    assert put.receptacle == "SideTable_1" and put.substitution.why == "unusable"
+    assert "the Dresser cannot be used" in put.text
