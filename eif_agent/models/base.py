@@ -247,7 +247,8 @@ class MapView(BaseModel):
         objects = []
         for o in semantic_map.known_objects():
             dist = _footprint_distance(o.footprint, xz) if xz is not None else math.inf
-            rec = memory.get(o.receptacle_id).handle if o.receptacle_id and memory.get(o.receptacle_id) else None
+            container = memory.get(o.receptacle_id) if o.receptacle_id else None
+            rec = container.handle if container is not None else None
             objects.append(KnownObjectView(
                 handle=o.handle, object_type=o.object_type, x=round(o.x, 3), z=round(o.z, 3),
                 distance_m=round(dist, 3), inside_opened_receptacle=o.inside_opened_receptacle, receptacle=rec,

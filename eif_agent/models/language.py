@@ -91,10 +91,13 @@ def prepare(texts: Sequence[str], embedder: Any) -> None:
     file goes from one call per phrase to one call in all.
     """
     wanted: list[str] = []
+    cat = default_catalog()
     for text in texts:
         tokens = tokenize(text)
         nouns = [tokens[i + 1] for i, w in enumerate(tokens[:-1]) if w in DETERMINERS and tokens[i + 1].isalpha()]
-        wanted += [text, *(" ".join(c) for c in clauses(tokens)), *nouns]
+        named = any(m.category or cat.get(m.classes[0]).pickupable for m in find_mentions(tokens))
+        parts = [] if named else [" ".join(c) for c in clauses(tokens)]  # clauses matter only without objects
+        wanted += [text, *parts, *nouns]
     text_vectors(embedder, list(dict.fromkeys(wanted)))
 
 
