@@ -39,6 +39,7 @@ from eif_agent.envs.base import Env, Observation, Pose
 from eif_agent.envs.house.catalog import Catalog, default_catalog
 from eif_agent.errors import UnknownObjectTypeError
 from eif_agent.mapping.config import MapConfig
+from eif_agent.mapping.explore import cheapest_cost, frontier_goal_points
 from eif_agent.mapping.frontiers import (
     Frontier,
     FrontierTracker,
@@ -500,13 +501,6 @@ class AgentSession:
         ng = NavGrid.from_map(m.occupancy, m.explored, m.grid, agent_radius=self.agent_radius, unknown=unknown)
         return self.navigator.apply_memory(ng)
 
-    def _goal_points(self, navgrid: NavGrid, frontier: Frontier) -> np.ndarray:
-        """Passable lattice points on or next to the frontier cells (as the explorer's)."""
-        x, z = self.map.grid.to_world(frontier.cells[:, 0], frontier.cells[:, 1])
-        pts = np.unique(np.stack([np.round(x / STEP) * STEP, np.round(z / STEP) * STEP], axis=1), axis=0)
-        keep = [navgrid.is_passable(px, pz) for px, pz in pts]
-        return pts[np.asarray(keep, bool)] if len(pts) else pts
-
     def frontiers(self) -> list[Frontier]:
         """This step's tracked frontiers that are worth walking to, nearest (by path) first.
 
@@ -537,12 +531,10 @@ class AgentSession:
             for f in tracked:
                 if self.frontier_attempts.get(f.id, 0) >= MAX_FRONTIER_ATTEMPTS:
                     continue
-                goals = self._goal_points(navgrid, f)
-                costs = [cost[ij] for ij in (navgrid.index(px, pz) for px, pz in goals) if ij is not None]
-                finite = [c for c in costs if np.isfinite(c)]
-                if not finite or min(finite) < 1:
+                steps = cheapest_cost(navgrid, cost, frontier_goal_points(m.grid, navgrid, f))
+                if steps is None or steps < 1:
                     continue
-                out.append(replace(f, distance_m=float(min(finite)) * STEP))
+                out.append(replace(f, distance_m=steps * STEP))
             if out:
                 break
         out.sort(key=lambda f: (f.distance_m, -f.size, f.id))
@@ -564,7 +556,7 @@ class AgentSession:
         f = frontiers[frontier_id]
         self.frontier_attempts[f.id] = self.frontier_attempts.get(f.id, 0) + 1
         start = self._mark()
-        goals = self._goal_points(self.navgrid(), f)
+        goals = frontier_goal_points(self.map.grid, self.navgrid(), f)
         ok, why = self._walk(goals)
         if look_around and (ok or self.steps > start[0]):
             self.look_around()

@@ -30,6 +30,7 @@ from eif_agent.mapping.frontiers import (
     frontier_tokens,
     paper_min_area,
 )
+from eif_agent.mapping.grid import MapGrid
 from eif_agent.mapping.navigation import (
     STEP,
     NavGrid,
@@ -43,6 +44,21 @@ from eif_agent.perception.attention import RegionAttention
 from eif_agent.perception.base import FeatureExtractor, extract_observation
 
 REPLAN_EVERY = 4  # steps between checks that the planned path is still free on the map
+
+
+def frontier_goal_points(grid: MapGrid, navgrid: NavGrid, frontier: Frontier) -> np.ndarray:
+    """Passable lattice points on or next to the frontier cells: where walking to it may end."""
+    x, z = grid.to_world(frontier.cells[:, 0], frontier.cells[:, 1])
+    pts = np.unique(np.stack([np.round(x / STEP) * STEP, np.round(z / STEP) * STEP], axis=1), axis=0)
+    keep = [navgrid.is_passable(px, pz) for px, pz in pts]
+    return pts[np.asarray(keep, bool)] if len(pts) else pts
+
+
+def cheapest_cost(navgrid: NavGrid, cost: np.ndarray, goals: np.ndarray) -> float | None:
+    """The lowest finite path cost (in steps, from ``path_cost_field``) to any goal point; None if none."""
+    costs = [cost[ij] for ij in (navgrid.index(px, pz) for px, pz in goals) if ij is not None]
+    finite = [float(c) for c in costs if np.isfinite(c)]
+    return min(finite) if finite else None
 
 
 @dataclass
@@ -167,13 +183,6 @@ class FrontierExplorer:
         self.frontiers = frontiers
         return frontiers
 
-    def _goal_points(self, navgrid: NavGrid, frontier: Frontier) -> np.ndarray:
-        """Passable lattice points on or next to the frontier cells."""
-        x, z = self.map.grid.to_world(frontier.cells[:, 0], frontier.cells[:, 1])  # type: ignore[union-attr]
-        pts = np.unique(np.stack([np.round(x / STEP) * STEP, np.round(z / STEP) * STEP], axis=1), axis=0)
-        keep = [navgrid.is_passable(px, pz) for px, pz in pts]
-        return pts[np.asarray(keep, bool)] if len(pts) else pts
-
     def _choose(self, obs: Observation, frontiers: Sequence[Frontier]) -> tuple[Frontier, np.ndarray] | None:
         """The frontier with the cheapest path from the agent (ties: the larger one)."""
         assert self.map is not None
@@ -182,12 +191,11 @@ class FrontierExplorer:
         cost = path_cost_field(navgrid, (obs.pose.x, obs.pose.z))
         best: tuple[float, int, Frontier, np.ndarray] | None = None
         for f in frontiers:
-            goals = self._goal_points(navgrid, f)
-            costs = [cost[ij] for ij in (navgrid.index(px, pz) for px, pz in goals) if ij is not None]
-            finite = [c for c in costs if np.isfinite(c)]
-            if not finite or min(finite) < 1:  # standing on it already: looking did not clear it
+            goals = frontier_goal_points(self.map.grid, navgrid, f)
+            steps = cheapest_cost(navgrid, cost, goals)
+            if steps is None or steps < 1:  # unreachable, or standing on it: looking did not clear it
                 continue
-            key = (min(finite), -f.size)
+            key = (steps, -f.size)
             if best is None or key < (best[0], best[1]):
                 best = (key[0], key[1], f, goals)
         self.log.plan_ms.append((time.perf_counter() - t0) * 1000.0)
