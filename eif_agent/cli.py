@@ -13,6 +13,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from eif_agent.graphs.context import DEFAULT_MAX_ACTIONS
+
 
 def _house_from_args(args: argparse.Namespace) -> Any:
     if getattr(args, "episode", None):
@@ -363,7 +365,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--planner", metavar="SPEC", help="planner model: offline (default), openai:gpt-4o, "
                        "ollama:MODEL, or an OpenAI-compatible URL http://host:8000/v1 (docs/chat-models.md)")
         p.add_argument("--controller", metavar="SPEC", help="controller model, same syntax as --planner")
-        p.add_argument("--max-actions", type=int, default=600, help="low-level action budget")
+        p.add_argument("--max-actions", type=int, default=DEFAULT_MAX_ACTIONS, help="low-level action budget (default: ALFRED's 1000)")
         p.add_argument("--no-features", action="store_true", help="category-only map (no sentence encoder)")
 
     p = sub.add_parser("run", help="the agent follows one instruction in a house and reports success")

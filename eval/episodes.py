@@ -42,6 +42,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
 from eif_agent.errors import InvalidArgumentError, MalformedEpisodeError, MissingDataError
+from eif_agent.graphs.context import DEFAULT_MAX_ACTIONS
 
 if TYPE_CHECKING:  # the house layer pulls in numpy: imported where used, so `eif --help` stays instant
     from eif_agent.envs.house.episodes import EifEpisode
@@ -172,7 +173,7 @@ class EvalJob:
     seed: int = 0
     trace: str | None = None
     run_seed: int = 0
-    max_actions: int = 600
+    max_actions: int = DEFAULT_MAX_ACTIONS
     group: Group = "short"
     scale: Scale = "normal"
     task_type: str = ""
@@ -298,7 +299,7 @@ def load_jobs(
     controller: str | None = None,
     goal_rules: GoalRules = "correct",
     seed: int = 0,
-    max_actions: int = 600,
+    max_actions: int = DEFAULT_MAX_ACTIONS,
     trace_dir: str | Path | None = None,
     root: str | Path | None = None,
 ) -> list[EvalJob]:

@@ -13,6 +13,7 @@ from typing import Any
 from eif_agent.graphs.ablations import get_ablation
 from eif_agent.graphs.assemble import (
     BENCHMARK_AGENT_RADIUS,
+    DEFAULT_MAX_ACTIONS,
     METHODS,
     RunConfig,
     RunOutcome,
@@ -92,7 +93,7 @@ def run_episode(job: Any) -> dict[str, Any]:
     group, scale = classify(episode, house)  # the house just built: no second rebuild
     radius = BENCHMARK_AGENT_RADIUS if getattr(house, "house_id", "").startswith("eif-") else 0.2
     config = RunConfig(method=job.method, ablation=job.ablation, planner=job.planner, controller=job.controller,
-                       seed=job.seed, agent_radius=radius, max_actions=getattr(job, "max_actions", 600))
+                       seed=job.seed, agent_radius=radius, max_actions=getattr(job, "max_actions", DEFAULT_MAX_ACTIONS))
     expert_env = HouseEnv(width=224, height=224)  # the agent's resolution: small objects vanish at 64 px
     expert_env.reset(house)
     expert = run_expert(expert_env, house, episode)

@@ -46,6 +46,7 @@ from typing import Any, Literal
 from eif_agent.errors import InvalidArgumentError, MissingDependencyError
 from eif_agent.eval import metrics
 from eif_agent.eval.episodes import GROUPS, SCALES, EvalJob
+from eif_agent.graphs.context import DEFAULT_MAX_ACTIONS
 
 RunOne = Callable[[EvalJob], dict[str, Any]]
 Averaging = Literal["alfred", "paper"]
@@ -538,7 +539,7 @@ def add_eval_parser(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--limit", type=int, metavar="N", help="only the first N episodes of each file")
     p.add_argument("--workers", type=int, default=1, metavar="N", help="parallel episode processes (default 1)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="run seed; each episode derives its own")
-    p.add_argument("--max-actions", type=int, default=600, help="low-level action budget per episode")
+    p.add_argument("--max-actions", type=int, default=DEFAULT_MAX_ACTIONS, help="low-level action budget per episode (default: ALFRED's 1000)")
     p.add_argument("--ray", metavar="ADDRESS", help="run the episodes as Ray tasks: 'local' or a cluster address "
                    "(extra [ray])")
     p.add_argument("--out", required=True, metavar="DIR", help="results folder (one configuration per folder)")

@@ -22,7 +22,7 @@ from typing import Any
 from eif_agent.errors import InvalidArgumentError
 from eif_agent.graphs.ablations import get_ablation, oracle_locator
 from eif_agent.graphs.builder import AgentSpec, build_agent
-from eif_agent.graphs.context import AgentContext, Limits
+from eif_agent.graphs.context import DEFAULT_MAX_ACTIONS, AgentContext, Limits
 
 METHODS = ("ours", "llm-planner", "llm-planner-noreplan", "film")
 BENCHMARK_AGENT_RADIUS = 0.15  # rebuilt episode houses need it (docs/mapping-navigation.md)
@@ -37,7 +37,7 @@ class RunConfig:
     planner: str | None = None
     controller: str | None = None
     features: bool = True
-    max_actions: int = 600
+    max_actions: int = DEFAULT_MAX_ACTIONS
     seed: int = 0
     agent_radius: float = 0.2
 

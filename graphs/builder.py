@@ -181,6 +181,14 @@ def build_agent(spec: AgentSpec | None = None, *, checkpointer: Any = None) -> A
         session = runtime.context.session
         action = Action(**state["last_action"])  # type: ignore[arg-type]
         update: dict[str, Any] = {}
+        # The budget is hard, as ALFRED's T >= max_steps: a walk that would run past it stops at the
+        # last allowed action (the session raises "budget"), instead of finishing a 300-step walk first.
+        # (A stand-in session without a ``max_steps`` budget is left as it is.)
+        budgeted = hasattr(session, "max_steps")
+        own_budget = session.max_steps if budgeted else None
+        if budgeted:
+            limit = runtime.context.limits.max_actions
+            session.max_steps = limit if own_budget is None else min(own_budget, limit)
         try:
             if action.kind == "done":
                 result: dict[str, Any] = {"ok": True, "text": action.reason, "kind": "done"}
@@ -201,6 +209,9 @@ def build_agent(spec: AgentSpec | None = None, *, checkpointer: Any = None) -> A
                 result = {"ok": True, "text": f"{ir.action} {ir.handle}", "kind": action.kind}
         except SessionError as exc:
             result = {"ok": False, "text": exc.message, "kind": exc.kind, "hint": exc.hint}
+        finally:
+            if budgeted:
+                session.max_steps = own_budget
         _trace(runtime.context, "act", action=action.kind, target=action.target,
                frontier_id=action.frontier_id, result=result)
         return Command(goto="check", update={**update, "last_result": result})

@@ -10,12 +10,16 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+#: Low-level actions per run: ALFRED's episode budget (T >= 1000 ends an episode, thor-alfred-spec §3.1).
+#: The paper's code has no action budget (30 planner iterations instead); large houses need the room.
+DEFAULT_MAX_ACTIONS = 1000
+
 
 @dataclass
 class Limits:
     """When a run gives up. Defaults follow the paper's code (§2.1 of the spec) where it has one."""
 
-    max_actions: int = 600  # low-level simulator actions (ALFRED allows 1000)
+    max_actions: int = DEFAULT_MAX_ACTIONS  # low-level simulator actions, a hard budget
     max_failures: int = 15  # failed tool calls (the paper stops after 15 API failures)
     max_planner_calls: int = 40  # planner rounds (the paper stops after 30 iterations of planner+controller)
     max_controller_calls: int = 300

@@ -68,10 +68,17 @@ TRACE_FORMAT = "eif-trace/1"
 REPLAN_EVERY = 4
 #: A frontier walked to this many times and still there is out of reach of our eyes.
 MAX_FRONTIER_ATTEMPTS = 2
-#: Share of the paper's frontier threshold tried when no frontier passes it (as the explorer).
-FALLBACK_FRACTION = 0.4
+#: Shares of the paper's frontier threshold tried in turn when no frontier passes it. The first is
+#: the explorer's; the second admits a doorway seen from across a room (about 0.3 m of border and
+#: more), which in a large house is often the only way on: without it the agent calls a house
+#: explored while whole rooms lie behind the doors it saw.
+FALLBACK_FRACTIONS = (0.4, 0.15)
 #: Pose searches per navigate_to_object: the first from the map as it is, then re-aimed on arrival.
 POSE_ATTEMPTS = 3
+#: Steps a walk round to another face of an opened receptacle may take: the faces of one piece of
+#: furniture are a few metres apart; a longer walk means the way round is not known, and the steps
+#: are better spent exploring.
+LOOK_INSIDE_STEP_LIMIT = 40
 #: Steps one navigate call may take before it gives up.
 WALK_STEP_LIMIT = 300
 
@@ -249,11 +256,15 @@ def opening_towards(rec: KnownObject, pose: Pose) -> float:
 
 def side_free_fraction(m: SemanticMap, fp: tuple[float, float, float, float], yaw: float,
                        near: float = 0.2, far: float = 0.8) -> float:
-    """Share of seen free floor in a band ``near``..``far`` m outside one side of a footprint.
+    """How open one side of a footprint looks: the share of seen free floor in a band
+    ``near``..``far`` m outside it, plus half the share not seen at all.
 
     Why: a fridge or cabinet stands with its back to a wall and opens into
     the room, so the side with free floor in front of it is where its open
     face most likely looks (the map has no facing; this is the evidence).
+    Floor not seen yet is no evidence either way: the agent usually reaches
+    a closed fridge from its side, with its front still unseen, and counting
+    that unseen front as blocked would rule out the one face worth trying.
     """
     x0, z0, x1, z1 = fp
     k = int(round(yaw / 90.0)) % 4
@@ -266,7 +277,8 @@ def side_free_fraction(m: SemanticMap, fp: tuple[float, float, float, float], ya
     ca, cb = max(int(min(c0, c1)), 0), min(int(max(c0, c1)) + 1, g.cols)
     if ra >= rb or ca >= cb:
         return 0.0
-    return float(m.free[ra:rb, ca:cb].mean())
+    unseen = ~(m.explored[ra:rb, ca:cb] | m.occupancy[ra:rb, ca:cb])
+    return float(m.free[ra:rb, ca:cb].mean() + 0.5 * unseen.mean())
 
 
 def infer_support(
@@ -359,6 +371,7 @@ class AgentSession:
     seed: int = 0
     catalog: Catalog = field(default_factory=default_catalog)
     openings: dict[str, float] = field(default_factory=dict)  # opened objectId -> yaw of its open face
+    openings_seen: set[str] = field(default_factory=set)  # openings confirmed by seeing the contents
     frontier_attempts: dict[int, int] = field(default_factory=dict)
     open_now: set[str] = field(default_factory=set)  # objectIds this agent opened and has not closed
     toggled_on: set[str] = field(default_factory=set)  # objectIds this agent switched on and not off
@@ -501,6 +514,7 @@ class AgentSession:
         self._sync_held(obs)  # first: the frame after a pickup must not map the object in hand
         self._fold(obs)
         self.obs = obs
+        self._confirm_openings(obs.pose)
         self.record({"event": "step", "action": action, "args": args, "success": obs.last_action_success,
                      "error": obs.error_message, "pose": obs.pose})
         return obs
@@ -518,6 +532,21 @@ class AgentSession:
             if self.attention is not None and (self.targets or self.attention.mode in ("none", "random")):
                 _, weight = self.attention.step(features.image_feature, self.targets)
         self.map.update(obs, features, weight, step=self.steps)
+
+    def _confirm_openings(self, pose: Pose) -> None:
+        """An open receptacle whose contents just came into view opens towards where the agent stands.
+
+        :meth:`look_inside` guesses the open face from the free floor around
+        it; the guess can be wrong, and the contents may first show from
+        across the room. Seeing them is proof of the face, and the pose
+        search for those contents must use it (else it keeps choosing a side
+        from which they cannot be seen).
+        """
+        for rid in self.open_now - self.openings_seen:
+            rec = self.known(rid)
+            if rec is not None and self.inside(rid):
+                self.openings[rid] = opening_towards(rec, pose)
+                self.openings_seen.add(rid)
 
     def _sync_held(self, obs: Observation) -> None:
         """The held object from the agent's own inventory (what its hand reports)."""
@@ -548,7 +577,7 @@ class AgentSession:
         by distance; ``distance_m`` is the A* path length on the map. Left out:
         frontiers no path reaches, the one the agent stands on (looking did
         not clear it) and those walked to twice already. When none passes the
-        paper's size threshold, smaller ones are tried, as the explorer does.
+        paper's size threshold, smaller ones are tried (:data:`FALLBACK_FRACTIONS`).
         """
         m = self.map
         # Asked twice without a map update in between (a controller looks, then the
@@ -559,11 +588,11 @@ class AgentSession:
         if cached is not None and cached[0] == key:
             return list(cached[1])
         navgrid = self.navgrid()
-        cost = path_cost_field(navgrid, (self.pose.x, self.pose.z))
-        for fallback in (False, True):
-            if fallback:
-                base = self.tracker.extract_kwargs.get("min_cells") or paper_min_area(m.grid.resolution)
-                found = extract_frontiers(m.explored, m.occupancy, m.grid, min_cells=base * FALLBACK_FRACTION)
+        cost = path_cost_field(navgrid, (self.pose.x, self.pose.z), tight_penalty=self.navigator.tight_penalty)
+        base = self.tracker.extract_kwargs.get("min_cells") or paper_min_area(m.grid.resolution)
+        for fraction in (None, *FALLBACK_FRACTIONS):
+            if fraction is not None:
+                found = extract_frontiers(m.explored, m.occupancy, m.grid, min_cells=base * fraction)
                 tracked = self.tracker.assign(found, m.grid)
             else:
                 tracked = self.tracker.update(m.explored, m.occupancy, m.grid)
@@ -571,7 +600,7 @@ class AgentSession:
             for f in tracked:
                 if self.frontier_attempts.get(f.id, 0) >= MAX_FRONTIER_ATTEMPTS:
                     continue
-                steps = cheapest_cost(navgrid, cost, frontier_goal_points(m.grid, navgrid, f))
+                steps = cheapest_cost(navgrid, cost, frontier_goal_points(m.grid, navgrid, f, self.navigator.tight_penalty))
                 if steps is None or steps < 1:
                     continue
                 out.append(replace(f, distance_m=steps * STEP))
@@ -595,7 +624,7 @@ class AgentSession:
                                hint="call list_frontiers for the current ids; ids of explored frontiers retire")
         f = frontiers[frontier_id]
         self.frontier_attempts[f.id] = self.frontier_attempts.get(f.id, 0) + 1
-        goals = frontier_goal_points(self.map.grid, self.navgrid(), f)
+        goals = frontier_goal_points(self.map.grid, self.navgrid(), f, self.navigator.tight_penalty)
         res, ok, why = self._walk_and_look(goals, look_around, f"frontier {f.id}")
         if not ok:
             seen = f"; on the way you saw {', '.join(res.new_objects)}" if res.new_objects else ""
@@ -796,7 +825,8 @@ class AgentSession:
         self.sweep()
         found = self.inside(rec.object_id)
         if found:  # seen from here: the face is on this side
-            self.openings[rec.object_id] = here if here in candidates else candidates[0]
+            self.openings[rec.object_id] = here
+            self.openings_seen.add(rec.object_id)
             return found
         intr = self.obs.intrinsics
         for yaw in [y for y in candidates if y != here][:max_walks]:
@@ -809,13 +839,14 @@ class AgentSession:
             if plan is None:
                 continue
             p = plan.pose
-            ok, _ = self._walk([(p.x, p.z)], final_yaw=p.yaw, final_horizon=p.horizon)
+            ok, _ = self._walk([(p.x, p.z)], final_yaw=p.yaw, final_horizon=p.horizon, limit=LOOK_INSIDE_STEP_LIMIT)
             if not ok:
                 continue
             self.sweep()
             found = self.inside(rec.object_id)
             if found:
-                self.openings[rec.object_id] = yaw
+                self.openings[rec.object_id] = opening_towards(rec, self.pose)
+                self.openings_seen.add(rec.object_id)
                 return found
         self.openings[rec.object_id] = candidates[0]
         return []

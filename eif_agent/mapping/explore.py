@@ -33,6 +33,7 @@ from eif_agent.mapping.frontiers import (
 from eif_agent.mapping.grid import MapGrid
 from eif_agent.mapping.navigation import (
     STEP,
+    TIGHT_PENALTY,
     NavGrid,
     Navigator,
     look_around_actions,
@@ -46,11 +47,20 @@ from eif_agent.perception.base import FeatureExtractor, extract_observation
 REPLAN_EVERY = 4  # steps between checks that the planned path is still free on the map
 
 
-def frontier_goal_points(grid: MapGrid, navgrid: NavGrid, frontier: Frontier) -> np.ndarray:
-    """Passable lattice points on or next to the frontier cells: where walking to it may end."""
+def frontier_goal_points(grid: MapGrid, navgrid: NavGrid, frontier: Frontier,
+                         tight_penalty: float | None = TIGHT_PENALTY) -> np.ndarray:
+    """Walkable lattice points on or next to the frontier cells: where walking to it may end.
+
+    Walkable is what the :class:`Navigator` may enter: with ``tight_penalty``
+    set (its default), points inside the safety margin count too. A frontier
+    at the end of a narrow passage (a corridor seen down its length, a gap
+    between furniture) has only such points; leaving them out would call the
+    rest of the house unreachable while the walk itself would get there.
+    """
     x, z = grid.to_world(frontier.cells[:, 0], frontier.cells[:, 1])
     pts = np.unique(np.stack([np.round(x / STEP) * STEP, np.round(z / STEP) * STEP], axis=1), axis=0)
-    keep = [navgrid.is_passable(px, pz) for px, pz in pts]
+    walkable = navgrid.walkable(tight_penalty)
+    keep = [(ij := navgrid.index(px, pz)) is not None and bool(walkable[ij]) for px, pz in pts]
     return pts[np.asarray(keep, bool)] if len(pts) else pts
 
 
@@ -188,10 +198,10 @@ class FrontierExplorer:
         assert self.map is not None
         t0 = time.perf_counter()
         navgrid = self.navigator.apply_memory(NavGrid.from_map(self.map.occupancy, self.map.explored, self.map.grid))
-        cost = path_cost_field(navgrid, (obs.pose.x, obs.pose.z))
+        cost = path_cost_field(navgrid, (obs.pose.x, obs.pose.z), tight_penalty=self.navigator.tight_penalty)
         best: tuple[float, int, Frontier, np.ndarray] | None = None
         for f in frontiers:
-            goals = frontier_goal_points(self.map.grid, navgrid, f)
+            goals = frontier_goal_points(self.map.grid, navgrid, f, self.navigator.tight_penalty)
             steps = cheapest_cost(navgrid, cost, goals)
             if steps is None or steps < 1:  # unreachable, or standing on it: looking did not clear it
                 continue

@@ -156,6 +156,29 @@ def test_an_ordinary_failure_goes_back_to_the_controller() -> None:
     assert out["failures"] == 1 and out.get("replans", 0) == 0 and planner.calls == 3
 
 
+def test_the_action_budget_is_hard_inside_a_long_walk() -> None:
+    """A walk longer than the budget left stops at the budget (ALFRED's T >= max_steps), not after it."""
+
+    @dataclass
+    class Walking(FakeSession):
+        max_steps: int | None = None
+        seen_budgets: list[int | None] = field(default_factory=list)
+
+        def navigate_to_object(self, key: str) -> Any:
+            self.seen_budgets.append(self.max_steps)
+            for _ in range(30):  # one walk of 30 actions
+                if self.max_steps is not None and self.steps >= self.max_steps:
+                    raise SessionError("the step budget is spent", kind="budget")
+                self.steps += 1
+            return super().navigate_to_object(key)
+
+    session = Walking()
+    out = run(session, ScriptedPlanner(STEPS), ScriptedController([Action(kind="navigate", target="Mug_1")] * 10),
+              max_actions=50)
+    assert out["status"] == "failed: action limit" and session.steps == 50
+    assert session.seen_budgets == [50, 50] and session.max_steps is None  # lent for each call, then restored
+
+
 def test_limits_end_the_run_with_a_reason() -> None:
     session = FakeSession()
     controller = ScriptedController([Action(kind="navigate", target="Mug_1")] * 100)

@@ -282,6 +282,29 @@ def test_tight_points_are_crossed_only_when_allowed() -> None:
     assert path and path[-1] == (2.0, 3.0) and ng.tight[ng.index(2.0, 2.0)]
 
 
+def test_frontier_at_the_end_of_a_narrow_passage_is_reachable() -> None:
+    """A frontier whose only lattice points sit inside the safety margin is still a place to walk to:
+    the Navigator crosses tight points, so the frontier list must not call it unreachable."""
+    from eif_agent.mapping.explore import cheapest_cost, frontier_goal_points
+    from eif_agent.mapping.frontiers import Frontier
+
+    grid, occ, exp = room_map()
+    r, _ = grid.to_cell(0.0, 2.0)
+    occ[r - 1 : r + 1, :] = True
+    _, ca = grid.to_cell(1.8, 0.0)
+    _, cb = grid.to_cell(2.2, 0.0)
+    occ[r - 1 : r + 1, ca:cb] = False  # the 0.4 m gap of the test above
+    ng = NavGrid.from_map(occ, exp, grid)
+    cells = np.array([grid.to_cell(2.0, 2.0)], dtype=np.int64)
+    gap = Frontier(id=0, label="A", centroid_xz=(2.0, 2.0), centroid_cell=tuple(cells[0]), cells=cells, size=1)
+    assert len(frontier_goal_points(grid, ng, gap, tight_penalty=None)) == 0
+    goals = frontier_goal_points(grid, ng, gap)  # the Navigator's default penalty
+    assert [tuple(p) for p in goals] == [(2.0, 2.0)]
+    assert cheapest_cost(ng, path_cost_field(ng, (2.0, 1.0)), goals) is None
+    steps = cheapest_cost(ng, path_cost_field(ng, (2.0, 1.0), tight_penalty=3.0), goals)
+    assert steps is not None and steps >= 4  # 4 steps of 0.25 m, plus the penalty
+
+
 def test_optimistic_and_pessimistic_unknown() -> None:
     grid, occ, exp = room_map()
     exp[:, grid.cols // 2 :] = False  # east half never seen

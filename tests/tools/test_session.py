@@ -170,6 +170,38 @@ def test_side_free_fraction_points_away_from_walls() -> None:
     assert max(fractions.values()) > 0.3 and min(fractions.values()) < max(fractions.values())
 
 
+def test_side_free_fraction_counts_unseen_floor_as_possible() -> None:
+    """The front of a fridge reached from its side is not seen yet: it must stay a candidate face."""
+    s, _ = make_session()
+    fp = (s.pose.x + 3.0, s.pose.z + 3.0, s.pose.x + 3.5, s.pose.z + 3.5)  # beyond anything seen
+    s.map.explored[:] = False
+    s.map.occupancy[:] = False
+    assert side_free_fraction(s.map, fp, 0.0) == pytest.approx(0.5)
+    r0, c0 = s.map.grid.to_cell(fp[0] - 1.0, fp[1] - 1.0)
+    r1, c1 = s.map.grid.to_cell(fp[2] + 1.0, fp[3] + 1.0)
+    s.map.occupancy[min(r0, r1):max(r0, r1), min(c0, c1):max(c0, c1)] = True  # walled in on all sides
+    assert side_free_fraction(s.map, fp, 0.0) == 0.0
+
+
+def test_seeing_inside_an_open_receptacle_confirms_its_open_face() -> None:
+    """Contents seen from across the room prove which way the open face looks (pose search uses it)."""
+    from .conftest import FRIDGE_SEED
+
+    s, _ = make_session(FRIDGE_SEED)
+    s.look_around()
+    fridge = s.map.find("Fridge")[0]
+    s.navigate_to_object(fridge.object_id)
+    s.interact("open", fridge.object_id)
+    assert s.inside(fridge.object_id) and fridge.object_id in s.openings_seen
+    # forget the confirmation and guess a wrong face: the next frame that shows the contents corrects it
+    here = s.openings[fridge.object_id]
+    s.openings_seen.clear()
+    s.openings[fridge.object_id] = (here + 180.0) % 360.0
+    s.step("RotateRight")
+    s.step("RotateLeft")
+    assert fridge.object_id in s.openings_seen and s.openings[fridge.object_id] == here
+
+
 def test_jsonl_trace_flushes_every_record_and_redacts_keys(tmp_path: Path) -> None:
     path = tmp_path / "t" / "trace.jsonl"
     trace = JsonlTrace(path)
