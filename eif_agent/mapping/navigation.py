@@ -42,7 +42,7 @@ from eif_agent.mapping.grid import MapGrid
 STEP = 0.25  #: metres between lattice points (AI2-THOR's gridSize)
 YAWS = (0.0, 90.0, 180.0, 270.0)  #: direction index d <-> yaw 90 * d
 UNKNOWN_PENALTY = 0.1  #: extra cost (in steps) of entering a point that is not known floor
-TIGHT_PENALTY = 3.0  #: extra cost (in steps) of a point inside the safety margin (Navigator, poses)
+TIGHT_PENALTY = 8.0  #: extra cost (in steps) of a point inside the safety margin (Navigator, poses)
 HORIZON_STEP = 30.0  #: degrees per LookUp / LookDown
 HORIZON_RANGE = (-30.0, 60.0)  #: the simulator's camera pitch limits (positive = down)
 

@@ -2,14 +2,19 @@
 
 A language model carries this knowledge implicitly; the offline backends
 need it written down. Every table is deliberately small and documented in
-``docs/models.md``; none was fitted to the benchmark (whose instructions are
-used only to *measure* the parser).
+``docs/models.md``. They were written as common sense, not from the
+benchmark. Its instructions measure the parser, with one exception: four rules
+were revised after reading hard_dev's failures. They are salad washing, an
+entry's slicing and classes lent to a kind-of-thing word, and ingredients at the
+counter (docs/models.md, "Parser accuracy").
 
 - :data:`COMMONSENSE`: abstract goals ("I'm thirsty", "make breakfast") →
   concrete subgoals. An instruction is matched to an entry by sentence
   embedding against the entry's example phrases (written for this table).
 - :data:`CATEGORY_NOUNS`: words that name a kind of thing, not a catalog
   type ("fruit", "a drink") → the catalog types that are one.
+- :data:`CATEGORY_PLACES`: where a kind of thing is worked on when the
+  sentence names no destination (ingredients: the CounterTop).
 - :data:`EQUIVALENTS`: which seen object serves the same use when the named
   one is absent (the paper's substitution, e.g. a Mug for a Cup).
 - :data:`STORAGE`: which closed receptacles usually hide which objects
@@ -70,9 +75,10 @@ COMMONSENSE: dict[str, CommonsenseEntry] = {
     ),
     "salad": CommonsenseEntry(
         phrases=("make a salad", "prepare a salad", "chop some greens", "cut vegetables for a salad"),
-        subgoals=({"task_type": "pick_and_place_simple", "object_candidates": ["Lettuce", "Tomato", "Potato"],
-                   "parent_candidates": ["DiningTable", "CounterTop"], "sliced": True},),
-        why="a salad is sliced vegetables on a table; Lettuce and Tomato are the catalog's salad vegetables",
+        subgoals=({"task_type": "pick_clean_then_place_in_recep", "object_candidates": ["Lettuce", "Tomato", "Potato"],
+                   "parent_candidates": ["DiningTable", "CounterTop"], "sliced": True, "treatments": ["clean"]},),
+        why="a salad is washed, sliced vegetables on a table (produce eaten raw is rinsed first); Lettuce and "
+            "Tomato are the catalog's salad vegetables",
     ),
     "tidy": CommonsenseEntry(
         phrases=("tidy up the room", "clean up the mess", "put things away", "organize the items lying around"),
@@ -113,6 +119,12 @@ CATEGORY_NOUNS: dict[str, tuple[str, ...]] = {
     "cutlery": ("Fork", "Spoon", "Knife", "ButterKnife"),
     "silverware": ("Fork", "Spoon", "Knife", "ButterKnife"),
     "utensil": ("Fork", "Spoon", "Knife", "Spatula", "Ladle"),
+}
+
+#: Kind-of-thing words that say where the thing is worked on when the sentence names no destination:
+#: ingredients are prepared on the kitchen's work surface ("prepare the ingredients by slicing them").
+CATEGORY_PLACES: dict[str, tuple[str, ...]] = {
+    "ingredient": ("CounterTop", "DiningTable"),
 }
 
 #: Class → classes that serve the same use, best first. Reasons (docs/models.md): same vessel use

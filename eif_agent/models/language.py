@@ -28,11 +28,19 @@ from collections.abc import Sequence
 from typing import Any
 
 from eif_agent.envs.house.catalog import default_catalog
-from eif_agent.models.commonsense import COMMONSENSE, DRINKWARE, FOOD, STORAGE
+from eif_agent.models.commonsense import CATEGORY_PLACES, COMMONSENSE, DRINKWARE, FOOD, STORAGE
 from eif_agent.models.embeddings import default_embedder, text_vectors
 from eif_agent.models.goal import Goal, Treatment, classify
 from eif_agent.models.names import DETERMINERS, Mention, find_mentions, tokenize
-from eif_agent.models.roles import DEFAULT_LAMPS, GO, assign_roles, clauses, find_cues
+from eif_agent.models.roles import (
+    DEFAULT_LAMPS,
+    GO,
+    INSTRUMENT,
+    assign_roles,
+    clauses,
+    find_cues,
+    governing,
+)
 
 #: Cosine an instruction needs to a COMMONSENSE phrase to expand through that entry (docs/models.md).
 #: Set on phrasings written for calibration (not the entries' own, not the benchmark's): 23 of 25
@@ -74,17 +82,48 @@ def parse_instruction(text: str, *, embedder: Any | None = None, use_embeddings:
                                                                                        source="none")
         goal = _concrete(text, tokens, cues, {**roles, "object": [(afforded, 1)]})
         goal = goal.model_copy(update={"source": "affordance"})
-    if goal.parent_target is None and not goal.subgoals and goal.toggle_when != "holding" and emb is not None:
+    named_dest = goal.parent_target is not None
+    if not named_dest and not goal.subgoals and goal.toggle_when != "holding" and emb is not None:
         key, score = match_commonsense(text, emb)
         if key is not None:  # "prepare a cold drink": the entry knows where drinks go
-            entry = COMMONSENSE[key].subgoals[0]
-            parents = entry.get("parent_candidates", [])
-            # and what it needs done first: a drink is filled at the tap before it is chilled
-            treatments = list(dict.fromkeys([*entry.get("treatments", []), *goal.treatments]))
-            goal = Goal.model_validate({**goal.model_dump(), "parent_candidates": list(parents),
-                                        "parent_target": None, "commonsense_key": key, "score": score,
-                                        "treatments": treatments})
+            goal = _borrow(goal, key, score, roles["object"])
+    if not named_dest and not goal.subgoals and goal.toggle_when != "holding":
+        goal = _category_place(goal, tokens, roles["object"])
     return goal.model_copy(update={"task_type": classify(goal)})
+
+
+def _borrow(goal: Goal, key: str, score: float, objects: list[tuple[Mention, int]]) -> Goal:
+    """What a matched :data:`COMMONSENSE` entry adds to a goal that names things but no destination.
+
+    - where the thing goes (a drink to the table);
+    - what it needs done first (a drink is filled at the tap before it is chilled, salad
+      vegetables are washed), and whether it is sliced (a salad is);
+    - which of a kind-of-thing word's classes the entry means, when the word is broader than
+      the entry's own list: "a salad ingredient" is a salad vegetable, not any food (but "a
+      fruit salad" stays fruit: "fruit" is no broader than the salad's vegetables).
+    """
+    entry = COMMONSENSE[key].subgoals[0]
+    treatments = list(dict.fromkeys([*entry.get("treatments", []), *goal.treatments]))
+    update: dict[str, Any] = {"parent_candidates": list(entry.get("parent_candidates", [])), "parent_target": None,
+                              "commonsense_key": key, "score": score, "treatments": treatments,
+                              "sliced": goal.sliced or bool(entry.get("sliced"))}
+    meant = entry.get("object_candidates", [])
+    if objects and objects[0][0].category and meant and set(meant) <= set(goal.object_candidates):
+        first = [c for c in meant if c in goal.object_candidates]
+        update["object_candidates"] = [*first, *(c for c in goal.object_candidates if c not in first)]
+        update["object_target"] = None
+    return Goal.model_validate({**goal.model_dump(), **update})
+
+
+def _category_place(goal: Goal, tokens: list[str], objects: list[tuple[Mention, int]]) -> Goal:
+    """ "Prepare the ingredients": a kind of thing with its own work place (:data:`CATEGORY_PLACES`)
+    goes there when the sentence names no destination. Not when the word is an instrument: in
+    "make breakfast with the ingredients" the breakfast is the point, and it is served."""
+    place = next((CATEGORY_PLACES[m.phrase] for m, _ in objects if m.category and m.phrase in CATEGORY_PLACES
+                  and governing(tokens, m) not in INSTRUMENT), None)
+    if place is None:
+        return goal
+    return Goal.model_validate({**goal.model_dump(), "parent_candidates": list(place), "parent_target": None})
 
 
 def prepare(texts: Sequence[str], embedder: Any) -> None:

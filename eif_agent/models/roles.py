@@ -43,7 +43,7 @@ BOUNDARY = frozenset({".", ",", ";", ":", "!", "?", "then", "and", "after", "bef
 ADJECTIVES = frozenset({*SLICE_ADJ, "clean", "cleaned", "washed", "dirty", "hot", "cold", "chilled", "warm",
                         "heated", "cooled", "cooked", "fresh", "small", "big", "large", "little", "red", "green",
                         "empty", "whole", "other", "nearby", "raw", "same", "first", "second", "top", "of", "open",
-                        "opened", "closed"})
+                        "opened", "closed", "available"})
 APPLIANCES: dict[Treatment, frozenset[str]] = {
     "heat": frozenset({"Microwave", "StoveBurner", "Toaster", "CoffeeMachine"}),
     "cool": frozenset({"Fridge"}),

@@ -128,6 +128,26 @@ def test_drink_expands_to_a_vessel_on_a_table_and_keeps_the_cue(embedder) -> Non
     assert g.treatments == ["clean", "cool"] and "Mug" in g.object_candidates and g.parent_target == "DiningTable"
 
 
+def test_a_matched_entry_lends_slicing_washing_and_its_own_classes(embedder) -> None:
+    """A sentence naming a kind of thing but no destination borrows the entry's treatments, slicing,
+    receptacles and (for a word broader than the entry's list) the classes the entry means."""
+    (unit,) = parse("Cut up a salad ingredient for me", embedder).units()
+    assert unit.object_candidates[:3] == ["Lettuce", "Tomato", "Potato"]  # a salad vegetable, not any food
+    assert unit.sliced and unit.treatments == ["clean"]
+    assert unit.parent_candidates[0] == "CounterTop"  # ingredients are worked on at the counter
+    (unit,) = parse("Put together a fruit salad", embedder).units()
+    assert unit.object_candidates[0] == "Apple"  # "fruit" is no broader than the salad's list: kept
+    assert unit.sliced and unit.treatments == ["clean"] and unit.parent_candidates[0] == "DiningTable"
+
+
+def test_ingredients_used_as_an_instrument_do_not_move_the_dish(embedder) -> None:
+    """ "Cook dinner with the ingredients": the dinner is served where meals go, not on the counter."""
+    g = parse("Cook a hot dinner with the ingredients you have", embedder)
+    assert g.units()[0].parent_candidates[0] == "DiningTable"
+    g = parse("Get the ingredients ready", embedder)
+    assert g.units()[0].parent_candidates[0] == "CounterTop"
+
+
 def test_two_wishes_become_two_subgoals(embedder) -> None:
     g = parse("Make me a snack and then switch on the television", embedder)
     units = g.units()
