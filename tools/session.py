@@ -226,11 +226,13 @@ class InteractResult:
     steps: int = 0
     seen_inside: list[str] = field(default_factory=list)  # after open: handles seen inside
     new_objects: list[str] = field(default_factory=list)
+    already: bool = False  # open: it was open already (the environment said so); nothing changed
 
     def to_dict(self) -> dict[str, Any]:
         return json_safe({
             "ok": True, "kind": self.kind, "action": self.action, "object": self.handle, "held": self.held,
             "steps": self.steps, "seen_inside": self.seen_inside, "new_objects": self.new_objects,
+            "already": self.already,
         })
 
 
@@ -555,10 +557,18 @@ class AgentSession:
             self.map.note_held(held)
             self.held = held
 
-    def look_around(self) -> int:
-        """The start-of-episode scan (two horizons, four directions); returns the steps taken."""
+    def look_around(self, keep_yaw: bool = True) -> int:
+        """The scan of two horizons in four directions; returns the steps taken.
+
+        ``keep_yaw=False`` drops the turn per horizon that only brings the
+        agent back to its first yaw: three turns at each horizon still show
+        all eight views (the first horizon ends facing the last direction,
+        where the second begins). Eight actions instead of ten; where the
+        agent faces afterwards does not matter at a frontier, the next walk
+        turns it anyway.
+        """
         n = 0
-        for action in look_around_actions(start_horizon=self.obs.pose.horizon):
+        for action in look_around_actions(start_horizon=self.obs.pose.horizon, turns=4 if keep_yaw else 3):
             self.step(action)
             n += 1
         return n
@@ -655,7 +665,7 @@ class AgentSession:
         start = self._mark()
         ok, why = self._walk(goals)
         if look_around and (ok or self.steps > start[0]):
-            self.look_around()
+            self.look_around(keep_yaw=False)
         return self._nav_result(start, ok, "arrived" if ok else why, target), ok, why
 
     # ------------------------------------------------------------------ objects
@@ -758,11 +768,14 @@ class AgentSession:
         # ALFRED and the paper put with forceAction=True: no receptacle-type whitelist (thor-alfred-spec §1.4)
         extra = {"forceAction": True} if kind == "put" else {}
         obs = self.step(action, objectId=obj.object_id, **extra)
-        if not obs.last_action_success:
+        # Found open (the house started so, or the map missed it): the environment's word is the
+        # news the agent wanted. Record it as open and look inside, as after opening it.
+        already_open = kind == "open" and "already open" in obs.error_message.lower()
+        if not obs.last_action_success and not already_open:
             raise SessionError(f"{kind} {handle} failed: {self.scrub(obs.error_message)}", kind="action_failed",
                                hint=self._failure_hint(kind, obj, obs.error_message),
                                details={"action": action, "object": handle})
-        result = InteractResult(kind, action, handle, None)
+        result = InteractResult(kind, action, handle, None, already=already_open)
         if kind == "pickup":
             self.map.note_held(obj.object_id)
             self.held = obj.object_id

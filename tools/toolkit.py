@@ -409,7 +409,9 @@ class EIFToolkit(BaseToolkit):
             text = f"Put {held_before} {'in' if spec_in else 'on'} {h}{note}; your hand is empty."
         elif kind == "open":
             inside = ", ".join(res.seen_inside) if res.seen_inside else "nothing"
-            text = f"Opened {h}{note} and looked inside: {inside}."
+            verb = "Found" if res.already else "Opened"
+            state = " already open" if res.already else ""
+            text = f"{verb} {h}{note}{state} and looked inside: {inside}."
         elif kind == "close":
             text = f"Closed {h}{note}."
         elif kind == "toggle_on":

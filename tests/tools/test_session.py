@@ -202,6 +202,22 @@ def test_seeing_inside_an_open_receptacle_confirms_its_open_face() -> None:
     assert fridge.object_id in s.openings_seen and s.openings[fridge.object_id] == here
 
 
+def test_opening_what_is_already_open_counts_as_found_open() -> None:
+    """ "Already open" is the environment's answer to the question the agent asked: it is open, look in."""
+    from .conftest import FRIDGE_SEED
+
+    s, env = make_session(FRIDGE_SEED)
+    s.look_around()
+    fridge = s.map.find("Fridge")[0]
+    s.navigate_to_object(fridge.object_id)
+    env.step("OpenObject", objectId=fridge.object_id)  # opened behind the agent's back
+    res = s.interact("open", fridge.object_id)
+    assert res.already and fridge.object_id in s.open_now and res.seen_inside
+    with pytest.raises(SessionError, match=r"already closed|not open"):
+        s.interact("close", fridge.object_id)
+        s.interact("close", fridge.object_id)  # closing twice is still an error
+
+
 def test_jsonl_trace_flushes_every_record_and_redacts_keys(tmp_path: Path) -> None:
     path = tmp_path / "t" / "trace.jsonl"
     trace = JsonlTrace(path)
