@@ -11,8 +11,9 @@ stay there". This backend decides the same thing by rule:
   per call (ALFRED's expansions, thor-alfred-spec §1.4): heat = open the
   Microwave, put, close, toggle on, toggle off, open, pick up, close; cool =
   open the Fridge, put, close, open, pick up, close; clean = put in the
-  SinkBasin, faucet on, faucet off, pick up; a put into a closed openable
-  opens it first.
+  SinkBasin, faucet on, faucet off, pick up; a put into an openable
+  receptacle opens it first and closes it after (as ALFRED's expert does:
+  a fridge chills what it holds only once closed).
 - **Target not on the map**: first look inside a seen, never-opened
   receptacle that usually keeps that kind of thing (catalog ``receives`` ∩
   :data:`~eif_agent.models.commonsense.STORAGE`: an Egg in the Fridge, a
@@ -84,7 +85,8 @@ def subplan(step: PlanStep, view: MapView) -> list[SubAction]:
     if step.action == "put":
         kind = type_of(r, view) if r else ""
         opens = kind in cat and cat.get(kind).openable
-        return [("open", r), ("put", r)] if opens else [("put", r)]
+        # ALFRED's expert closes what it put something into; a fridge chills only once it is closed
+        return [("open", r), ("put", r), ("close", r)] if opens else [("put", r)]
     return [(step.action, t)]
 
 

@@ -114,13 +114,15 @@ def test_a_failed_action_is_retried(controller: OfflineController) -> None:
     assert controller.act(s, [], ok).kind == "close"
 
 
-def test_put_into_a_closed_fridge_opens_it_first(controller: OfflineController) -> None:
+def test_put_into_a_closed_fridge_opens_it_first_and_closes_it_after(controller: OfflineController) -> None:
     s = step("put", "Egg_1", "Fridge_1")
     mv = MapView(known_objects=[obj("Fridge_1", 0.9, is_open=False)], held="Egg_1")
     assert controller.act(s, [], mv).kind == "open"
     mv = mv.model_copy(update={"opened": ["Fridge_1"], "last_action_success": True})
     act = controller.act(s, [], mv)
-    assert (act.kind, act.target, act.completes_step) == ("put", "Fridge_1", True)
+    assert (act.kind, act.target, act.completes_step) == ("put", "Fridge_1", False)
+    act = controller.act(s, [], mv.model_copy(update={"held": None}))
+    assert (act.kind, act.target, act.completes_step) == ("close", "Fridge_1", True)  # a fridge chills once closed
 
 
 def test_clean_toggles_the_faucet_by_the_basin(controller: OfflineController) -> None:
