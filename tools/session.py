@@ -547,8 +547,12 @@ class AgentSession:
         for rid in self.open_now - self.openings_seen:
             rec = self.known(rid)
             if rec is not None and self.inside(rid):
-                self.openings[rid] = opening_towards(rec, pose)
-                self.openings_seen.add(rid)
+                self._confirm_opening(rec, pose)
+
+    def _confirm_opening(self, rec: KnownObject, pose: Pose) -> None:
+        """Contents of ``rec`` were seen from ``pose``: its open face looks towards there."""
+        self.openings[rec.object_id] = opening_towards(rec, pose)
+        self.openings_seen.add(rec.object_id)
 
     def _sync_held(self, obs: Observation) -> None:
         """The held object from the agent's own inventory (what its hand reports)."""
@@ -838,8 +842,7 @@ class AgentSession:
         self.sweep()
         found = self.inside(rec.object_id)
         if found:  # seen from here: the face is on this side
-            self.openings[rec.object_id] = here
-            self.openings_seen.add(rec.object_id)
+            self._confirm_opening(rec, self.pose)
             return found
         intr = self.obs.intrinsics
         for yaw in [y for y in candidates if y != here][:max_walks]:
@@ -858,8 +861,7 @@ class AgentSession:
             self.sweep()
             found = self.inside(rec.object_id)
             if found:
-                self.openings[rec.object_id] = opening_towards(rec, self.pose)
-                self.openings_seen.add(rec.object_id)
+                self._confirm_opening(rec, self.pose)
                 return found
         self.openings[rec.object_id] = candidates[0]
         return []

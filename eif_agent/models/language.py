@@ -82,12 +82,13 @@ def parse_instruction(text: str, *, embedder: Any | None = None, use_embeddings:
                                                                                        source="none")
         goal = _concrete(text, tokens, cues, {**roles, "object": [(afforded, 1)]})
         goal = goal.model_copy(update={"source": "affordance"})
-    named_dest = goal.parent_target is not None
-    if not named_dest and not goal.subgoals and goal.toggle_when != "holding" and emb is not None:
+    # names things but no destination (and is not "look at it under the lamp"): common sense fills in
+    open_ended = goal.parent_target is None and not goal.subgoals and goal.toggle_when != "holding"
+    if open_ended and emb is not None:
         key, score = match_commonsense(text, emb)
         if key is not None:  # "prepare a cold drink": the entry knows where drinks go
             goal = _borrow(goal, key, score, roles["object"])
-    if not named_dest and not goal.subgoals and goal.toggle_when != "holding":
+    if open_ended:
         goal = _category_place(goal, tokens, roles["object"])
     return goal.model_copy(update={"task_type": classify(goal)})
 
@@ -109,8 +110,7 @@ def _borrow(goal: Goal, key: str, score: float, objects: list[tuple[Mention, int
                               "sliced": goal.sliced or bool(entry.get("sliced"))}
     meant = entry.get("object_candidates", [])
     if objects and objects[0][0].category and meant and set(meant) <= set(goal.object_candidates):
-        first = [c for c in meant if c in goal.object_candidates]
-        update["object_candidates"] = [*first, *(c for c in goal.object_candidates if c not in first)]
+        update["object_candidates"] = [*meant, *(c for c in goal.object_candidates if c not in meant)]
         update["object_target"] = None
     return Goal.model_validate({**goal.model_dump(), **update})
 
