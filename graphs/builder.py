@@ -83,8 +83,7 @@ def _view(ctx: AgentContext, state: AgentState, frontiers: list[Any] | None = No
 def _trace(ctx: AgentContext, node: str, **fields: Any) -> None:
     """One trace record per node visit: inputs/outputs, pose and counters (the session adds the time)."""
     s = ctx.session
-    ctx.session.record({"event": "node", "node": node, **fields, "pose": getattr(s, "pose", None),
-                        "counters": s.counters()})
+    s.record({"event": "node", "node": node, **fields, "pose": getattr(s, "pose", None), "counters": s.counters()})
 
 
 def _attend(ctx: AgentContext, step: PlanStep) -> None:
