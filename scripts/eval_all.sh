@@ -14,6 +14,7 @@ FILES=(short_dev hard_dev)
 run() { local name=$1; shift; echo "== $name"; "$EIF" eval --episodes "${FILES[@]}" --workers "$WORKERS" --out "$OUT/$name" "$@"; }
 
 run ours
+run ours-paper-rules --goal-rules paper --averaging alfred   # the README's paper-rules row
 run llm-planner --method llm-planner
 run llm-planner-noreplan --method llm-planner-noreplan
 run film --method film
@@ -26,5 +27,5 @@ for a in no-exploration no-frontiers random-frontier no-features no-attention ra
          gt-plan gt-exploration gt-both; do
   run "ablation-$a" --ablation "$a" "${limit[@]}"
 done
-"$EIF" report "$OUT"/* --published --out "$OUT/report.md"
+"$EIF" report "$OUT"/*/ --published --out "$OUT/report.md"   # folders only: a re-run finds report.md there
 echo "wrote $OUT/report.md"
