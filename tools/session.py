@@ -73,6 +73,11 @@ MAX_FRONTIER_ATTEMPTS = 2
 #: more), which in a large house is often the only way on: without it the agent calls a house
 #: explored while whole rooms lie behind the doors it saw.
 FALLBACK_FRACTIONS = (0.4, 0.15)
+#: (share of the target's box a pose must see, margin kept inside the reach), tried in turn. The
+#: first is the pose search's own; the second admits a sliver seen from the edge of reach: an
+#: object in a niche (a microwave between two walls of a rebuilt house) shows one side from a few
+#: standpoints only, and the simulator needs only a pixel. A pose of the first tier always wins.
+POSE_TIERS = ((0.2, 0.1), (0.05, 0.03))
 #: Pose searches per navigate_to_object: the first from the map as it is, then re-aimed on arrival.
 POSE_ATTEMPTS = 3
 #: Steps a walk round to another face of an opened receptacle may take: the faces of one piece of
@@ -683,19 +688,22 @@ class AgentSession:
         """Where to stand to interact with ``obj``, and the lattice it was found on.
 
         Known floor first (a pose that must really be reachable); then through
-        unseen floor, as a last resort before "explore more".
+        unseen floor, as a last resort before "explore more"; and only when
+        neither shows a fifth of the target, the same two for a sliver of it
+        at the edge of reach (:data:`POSE_TIERS`).
         """
         _, support = infer_support(obj, self.map.known_objects(), self.openings, self.catalog)
         intr = self.obs.intrinsics
         modes: tuple[Literal["optimistic", "pessimistic"], ...] = ("pessimistic", "optimistic")
-        for unknown in modes:
-            plan = plan_interaction(
-                obj.footprint, obj.y_range, self.navgrid(unknown), self.map.occupancy, self.map.grid, self.pose,
-                reach=self.reach, camera_height=intr.camera_height, hfov=intr.hfov_deg,
-                obstacle_height=self.map.height, support=support,
-            )
-            if plan is not None:
-                return plan.pose, unknown
+        for visible, margin in POSE_TIERS:
+            for unknown in modes:
+                plan = plan_interaction(
+                    obj.footprint, obj.y_range, self.navgrid(unknown), self.map.occupancy, self.map.grid,
+                    self.pose, reach=self.reach, camera_height=intr.camera_height, hfov=intr.hfov_deg,
+                    obstacle_height=self.map.height, support=support, min_visible=visible, margin=margin,
+                )
+                if plan is not None:
+                    return plan.pose, unknown
         return None
 
     def navigate_to_object(self, key: str) -> NavResult:
@@ -771,6 +779,7 @@ class AgentSession:
         steps0 = self.steps
         # ALFRED and the paper put with forceAction=True: no receptacle-type whitelist (thor-alfred-spec §1.4)
         extra = {"forceAction": True} if kind == "put" else {}
+        held_before = self.held  # the step's own inventory sync clears it after a put
         obs = self.step(action, objectId=obj.object_id, **extra)
         # Found open (the house started so, or the map missed it): the environment's word is the
         # news the agent wanted. Record it as open and look inside, as after opening it.
@@ -785,8 +794,11 @@ class AgentSession:
             self.held = obj.object_id
             self.map.forget(obj.object_id)
         elif kind == "put":
+            put_id = held_before
             self.map.note_held(None)
-            self.held = None  # the frame after the put already mapped it where it landed
+            self.held = None  # the frame after the put mapped it where it landed, if it shows
+            if put_id is not None and self.known(put_id) is None:
+                self.map.place(put_id, obj, (self.pose.x, self.pose.z), self.steps)  # remember where it went
         elif kind == "open":
             self.map.note_opened(obj.object_id)
             if _is_receptacle(self.catalog, obj.object_type):

@@ -35,8 +35,12 @@ from eif_agent.envs.base import Observation
 from eif_agent.envs.house.catalog import default_catalog
 from eif_agent.errors import UnknownObjectTypeError
 
-#: Openable receptacle classes whose contents are hidden until opened.
-OPENABLE_RECEPTACLES = frozenset({"Fridge", "Cabinet", "Drawer", "Microwave", "Box", "Safe"})
+#: Openable receptacle classes whose contents are hidden until opened: the catalog's openable
+#: "in" containers (a fixed list of six missed the Toilet, the ClothesDryer and the WashingMachine,
+#: so a cloth seen in an opened toilet was never known to be in it).
+OPENABLE_RECEPTACLES = frozenset(
+    spec.name for spec in default_catalog() if spec.openable and spec.contain == "in"
+)
 
 #: An object seen with points this far (m) outside its remembered footprint has moved: start over.
 MOVE_MARGIN_M = 0.3
@@ -216,6 +220,25 @@ class ObjectMemory:
     ) -> int:
         """:meth:`observe` from raw points: ``m[i]`` indexes ``object_ids`` for point i."""
         return self.observe(step, object_ids, *instance_extents(m, len(object_ids), x, y, z))
+
+    def place(self, step: int, object_id: str, lo: tuple[float, float, float],
+              hi: tuple[float, float, float]) -> None:
+        """Track an object the agent itself put down but has not seen since (one point's weight).
+
+        Why: a put into a receptacle the camera cannot see into (a microwave in
+        a niche, shown only by one edge) leaves the object unmapped, and the
+        agent would forget where its own bread is. The agent knows where it
+        put it; the first frame that shows the object replaces this guess
+        (a point outside the box by :data:`MOVE_MARGIN_M` restarts the track).
+        """
+        track = self._tracks.get(object_id)
+        if track is not None and track.n > 0:
+            return  # already seen where it landed
+        track = _Track(object_id, Observation.class_of(object_id), self.handle_of(object_id), first_seen=step)
+        track.n, track.last_seen = 1, step
+        track.lo, track.hi = [float(v) for v in lo], [float(v) for v in hi]
+        track.sum_x, track.sum_z = (lo[0] + hi[0]) / 2.0, (lo[2] + hi[2]) / 2.0
+        self._tracks[object_id] = track
 
     def note_opened(self, object_id: str) -> None:
         """Record that the agent opened ``object_id`` (call after a successful OpenObject).

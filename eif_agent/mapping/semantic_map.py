@@ -63,7 +63,7 @@ from eif_agent.envs.base import Observation, Pose
 from eif_agent.errors import InvalidArgumentError
 from eif_agent.mapping.config import MapConfig
 from eif_agent.mapping.grid import MapGrid
-from eif_agent.mapping.objects import KnownObject, ObjectMemory, instance_extents
+from eif_agent.mapping.objects import OPENABLE_RECEPTACLES, KnownObject, ObjectMemory, instance_extents
 from eif_agent.mapping.projection import bin_xz, project_cloud
 
 _UNIQUE_FALLBACK_BINS = 4_000_000  # above this many (cell, instance) bins, sort instead of bincount
@@ -229,20 +229,51 @@ class SemanticMap:
         """
         self._held = object_id
 
+    def place(self, object_id: str, receptacle: KnownObject, near: tuple[float, float], step: int,
+              size: float = 0.1) -> None:
+        """The agent put ``object_id`` into or onto ``receptacle`` from ``near`` and has not seen it there.
+
+        The guess is a ``size`` cube at the receptacle's point nearest the
+        agent (where a put lands in the simulator, and within reach in any
+        case), on its floor for an openable receptacle (inside it), on its
+        top otherwise; see :meth:`ObjectMemory.place`.
+        """
+        x0, z0, x1, z1 = receptacle.footprint
+        y0, y1 = receptacle.y_range
+        h = size / 2.0
+
+        def clamp(v: float, lo: float, hi: float) -> float:
+            return (lo + hi) / 2.0 if hi - lo < size else min(max(v, lo + h), hi - h)
+
+        cx, cz = clamp(near[0], x0, x1), clamp(near[1], z0, z1)
+        base = y0 + 0.02 if receptacle.object_type in OPENABLE_RECEPTACLES else y1
+        self.objects.place(step, object_id, (cx - h, base, cz - h), (cx + h, base + size, cz + h))
+
     def forget(self, object_id: str) -> bool:
-        """The object left its place (picked up): drop its track and its class from its footprint cells."""
+        """The object left its place (picked up): drop its track, its class and its top from its cells.
+
+        The height map is a running max that only clears with the obstacle, and
+        a counter under a picked-up bread never clears: without lowering those
+        cells to the bread's bottom (the counter's top, at most), its ghost
+        would hide what lies behind it from the pose search.
+        """
         known = self.objects.get(object_id)
         if known is None:
             return False
         cls = self.class_index(known.object_type)
         x0, z0, x1, z1 = known.footprint
-        r0, c0 = self.grid.to_cell(x0, z0)
-        r1, c1 = self.grid.to_cell(x1, z1)
-        r0, c0 = max(int(r0) - 1, 0), max(int(c0) - 1, 0)
-        r1, c1 = min(int(r1) + 2, self.grid.rows), min(int(c1) + 2, self.grid.cols)
-        if r0 < r1 and c0 < c1:
-            block = self.category[r0:r1, c0:c1]
+        r0, c0 = (int(v) for v in self.grid.to_cell(x0, z0))
+        r1, c1 = (int(v) for v in self.grid.to_cell(x1, z1))
+        ra, rb = max(r0 - 1, 0), min(r1 + 2, self.grid.rows)
+        ca, cb = max(c0 - 1, 0), min(c1 + 2, self.grid.cols)
+        if ra < rb and ca < cb:
+            block = self.category[ra:rb, ca:cb]
             block[block == cls] = -1
+        ra, rb = max(r0, 0), min(r1 + 1, self.grid.rows)
+        ca, cb = max(c0, 0), min(c1 + 1, self.grid.cols)
+        if ra < rb and ca < cb:
+            under = self.height[ra:rb, ca:cb]
+            np.minimum(under, np.float32(known.y_range[0] + 0.05), out=under)
         return self.objects.forget(object_id)
 
     # ----------------------------------------------------------- update

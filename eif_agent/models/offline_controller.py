@@ -203,7 +203,10 @@ class OfflineController:
             done = map_view.reachable(obj.handle, self.reach_m)
             return Action(kind="navigate", target=obj.handle, completes_step=True,
                           reason=f"{obj.handle} is on the map" + (" and already within reach" if done else ""))
-        if not map_view.reachable(obj.handle, self.reach_m):
+        # just walked there and arrived: the pose search's reach is the word (a sliver of a niched
+        # microwave is seen from 1.47 m, past our margin); asking again would walk nowhere forever
+        arrived = last == ("navigate", obj.handle) and map_view.last_action_success is True
+        if not arrived and not map_view.reachable(obj.handle, self.reach_m):
             return Action(kind="navigate", target=obj.handle, reason=f"walk within reach of {obj.handle} to {kind}")
         return self._interact(kind, obj.handle, final, step, map_view)
 

@@ -106,7 +106,17 @@ class World:
         return False
 
     def rest_height(self, receptacle: SceneObject) -> float:
+        """The height a put object's bottom comes to rest at.
+
+        Inside an "in" receptacle, just above its floor; but a basin (a part
+        that does not open: SinkBasin, BathtubBasin) is drawn as a solid slab
+        at the bottom of its sink, and an object put inside that slab would be
+        hidden from every viewpoint (a flat cloth showed only a 4 mm sliver), so
+        its contents rest on the slab instead.
+        """
         spec = self.catalog.get(receptacle.object_type)
+        if spec.contain == "in" and spec.kind == "part" and not spec.openable:
+            return receptacle.top
         if spec.contain == "in":
             return receptacle.y + min(INSIDE_FLOOR, 0.2 * receptacle.size_y)
         return receptacle.top
