@@ -63,7 +63,12 @@ from eif_agent.envs.base import Observation, Pose
 from eif_agent.errors import InvalidArgumentError
 from eif_agent.mapping.config import MapConfig
 from eif_agent.mapping.grid import MapGrid
-from eif_agent.mapping.objects import OPENABLE_RECEPTACLES, KnownObject, ObjectMemory, instance_extents
+from eif_agent.mapping.objects import (
+    OPENABLE_RECEPTACLES,
+    KnownObject,
+    ObjectMemory,
+    instance_extents,
+)
 from eif_agent.mapping.projection import bin_xz, project_cloud
 
 _UNIQUE_FALLBACK_BINS = 4_000_000  # above this many (cell, instance) bins, sort instead of bincount

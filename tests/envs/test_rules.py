@@ -230,6 +230,20 @@ def test_clean_in_sink(env: HouseEnv) -> None:
     assert mug in env.world.cleaned and not m.is_dirty and m.is_filled
 
 
+def test_what_is_put_in_a_basin_rests_on_it_and_shows(env: HouseEnv) -> None:
+    """A basin is drawn as a solid slab: contents inside it would be hidden from everywhere."""
+    ids = ids_by_type(env)
+    mug, basin = ids["Mug"], ids["SinkBasin"]
+    goto(env, mug)
+    env.step("PickupObject", objectId=mug)
+    goto(env, basin)
+    assert env.step("PutObject", objectId=basin).last_action_success
+    w = env.world
+    assert w.objects[mug].y == pytest.approx(w.objects[basin].top)
+    assert mug in env.step("Pass").segments.values()  # in the frame of the pose that put it
+    goto(env, mug)
+
+
 def test_toggle_rules(env: HouseEnv) -> None:
     ids = ids_by_type(env)
     goto(env, ids["FloorLamp"])

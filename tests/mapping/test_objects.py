@@ -177,3 +177,59 @@ def test_objects_seen_in_an_opened_fridge() -> None:
     assert f"in {fridge_handle}" in m.summary()
     others = [k for k in m.known_objects() if k.object_id not in contents]
     assert not any(k.inside_opened_receptacle for k in others)
+
+
+def test_forget_lowers_the_height_under_the_object_to_its_bottom() -> None:
+    """A picked-up object's top must not stay in the running-max height map as a ghost."""
+    env = HouseEnv(128, 128)
+    obs = env.reset(generate_house(5))
+    m = SemanticMap.for_start(obs.pose, MapConfig(features=False))
+    m.update(obs)
+    raised = [k for k in m.known_objects() if k.y_range[0] > 0.3]
+    assert raised, "house 5's first frame shows something standing on furniture"
+    k = raised[0]
+    r0, c0 = (int(v) for v in m.grid.to_cell(k.footprint[0], k.footprint[1]))
+    r1, c1 = (int(v) for v in m.grid.to_cell(k.footprint[2], k.footprint[3]))
+    under = m.height[r0: r1 + 1, c0: c1 + 1]
+    assert under.max() > k.y_range[0] + 0.05
+    outside = m.height.copy()
+    outside[r0: r1 + 1, c0: c1 + 1] = np.nan
+    m.forget(k.object_id)
+    assert m.height[r0: r1 + 1, c0: c1 + 1].max() <= k.y_range[0] + 0.05 + 1e-6
+    rest = m.height.copy()
+    rest[r0: r1 + 1, c0: c1 + 1] = np.nan
+    np.testing.assert_array_equal(rest, outside)  # nothing else moved
+
+
+def test_a_put_object_is_placed_at_the_receptacle_point_nearest_the_agent() -> None:
+    from eif_agent.mapping.objects import KnownObject
+
+    m = SemanticMap.for_start(HouseEnv(64, 64).reset(generate_house(5)).pose, MapConfig(features=False))
+    fridge = "Fridge|+01.00|+00.00|+01.00"
+    m.objects.observe_points(0, [fridge], np.zeros(2, np.int64), np.array([0.6, 1.4]),
+                             np.array([0.0, 1.8]), np.array([0.7, 1.3]))
+    m.note_opened(fridge)
+    rec = m.objects.get(fridge)
+    assert isinstance(rec, KnownObject)
+    apple = "Apple|+05.00|+00.90|+05.00"
+    m.place(apple, rec, near=(3.0, 1.0), step=7)
+    got = m.objects.get(apple)
+    assert got is not None and got.handle == "Apple_1" and got.last_seen == 7
+    assert got.x == pytest.approx(1.35) and got.z == pytest.approx(1.0)  # the near side, inset half a box
+    assert got.y_range[0] == pytest.approx(0.02)  # on the fridge's floor: inside it
+    assert got.receptacle_id == fridge and got.inside_opened_receptacle
+    # seen for real later: the sight replaces the guess
+    m.objects.observe_points(9, [apple], np.zeros(2, np.int64), np.array([0.8, 0.9]),
+                             np.array([1.0, 1.1]), np.array([0.9, 1.0]))
+    seen = m.objects.get(apple)
+    assert seen is not None and seen.x == pytest.approx(0.85) and seen.n_points == 2
+    # an object already seen where it landed is not moved by the guess
+    m.place(apple, rec, near=(3.0, 1.0), step=10)
+    assert m.objects.get(apple) == seen
+
+
+def test_openable_receptacles_come_from_the_catalog() -> None:
+    from eif_agent.mapping.objects import OPENABLE_RECEPTACLES
+
+    assert {"Fridge", "Microwave", "Cabinet", "Drawer", "Toilet", "WashingMachine"} <= OPENABLE_RECEPTACLES
+    assert not {"CounterTop", "SinkBasin", "Sink", "Bowl"} & OPENABLE_RECEPTACLES

@@ -80,6 +80,19 @@ def test_acts_when_the_object_is_known_and_in_reach(controller: OfflineControlle
     assert controller.act(step("pickup", "Apple_1", index=2), [], told).kind == "navigate"
 
 
+def test_after_arriving_it_acts_even_past_its_own_reach(controller: OfflineController) -> None:
+    """The pose search may stand at 1.47 m (a sliver at the edge of reach): walking again goes nowhere."""
+    s = step("pickup", "Bread_1")
+    far = MapView(known_objects=[obj("Bread_1", 1.46)])
+    assert controller.act(s, [], far).kind == "navigate"
+    arrived = far.model_copy(update={"last_action_success": True})
+    act = controller.act(s, [], arrived)
+    assert (act.kind, act.target) == ("pickup", "Bread_1")
+    failed = OfflineController(embedder=controller.embedder)
+    failed.act(s, [], far)
+    assert failed.act(s, [], far.model_copy(update={"last_action_success": False})).kind == "navigate"
+
+
 def test_a_class_target_resolves_to_the_nearest_known_instance(controller: OfflineController) -> None:
     mv = MapView(known_objects=[obj("Apple_1", 4.0), obj("Apple_2", 2.0)])
     act = controller.act(step("navigate", "Apple"), [], mv)

@@ -134,6 +134,47 @@ def test_pickup_updates_the_map_and_the_hand() -> None:
     assert "hand is full" in e.value.message
 
 
+def test_a_put_the_camera_cannot_see_is_remembered_where_it_went(monkeypatch: pytest.MonkeyPatch) -> None:
+    """An object put where no frame shows it (a niche) stays on the map, at the receptacle, by the agent's word."""
+    s, env = make_session()
+    s.look_around()
+    pillow = s.map.find("Pillow")[0]
+    s.navigate_to_object(pillow.handle)
+    s.interact("pickup", pillow.handle)
+    sofa = s.map.find("Sofa")[0]
+    s.navigate_to_object(sofa.handle)
+    monkeypatch.setattr(s, "_fold", lambda obs: None)  # the frames after the put show nothing new
+    s.interact("put", sofa.handle)
+    monkeypatch.undo()
+    again = s.known(pillow.object_id)
+    assert again is not None and again.handle == pillow.handle and s.held is None
+    x0, z0, x1, z1 = sofa.footprint
+    assert x0 <= again.x <= x1 and z0 <= again.z <= z1 and again.y_range[0] == pytest.approx(sofa.y_range[1])
+    placed = env.world.objects[pillow.object_id]  # (ground truth, in the test only)
+    assert np.hypot(placed.x - again.x, placed.z - again.z) < 0.6  # the near side, as the simulator puts it
+
+
+def test_pose_search_falls_back_to_a_sliver_only_after_both_lattices(monkeypatch: pytest.MonkeyPatch) -> None:
+    import eif_agent.tools.session as session_module
+
+    s, _ = make_session()
+    target = s.map.known_objects()[0]
+    calls: list[tuple[float, float, str]] = []
+    real = session_module.plan_interaction
+
+    def spy(*args, **kwargs):  # type: ignore[no-untyped-def]
+        grid = args[2]
+        calls.append((kwargs["min_visible"], kwargs["margin"], "optimistic" if grid is optimistic else "pessimistic"))
+        return None if len(calls) < 3 else real(*args, **kwargs)
+
+    optimistic = s.navgrid("optimistic")
+    monkeypatch.setattr(s, "navgrid", lambda unknown="pessimistic": optimistic if unknown == "optimistic"
+                        else AgentSession.navgrid(s, unknown))
+    monkeypatch.setattr(session_module, "plan_interaction", spy)
+    s.interaction_pose(target)
+    assert calls[:3] == [(0.2, 0.1, "pessimistic"), (0.2, 0.1, "optimistic"), (0.05, 0.03, "pessimistic")]
+
+
 def _known(oid: str, fp: tuple[float, float, float, float], y: tuple[float, float],
            receptacle: str | None = None) -> KnownObject:
     x0, z0, x1, z1 = fp
