@@ -28,6 +28,7 @@ import json
 import math
 import re
 import time
+from collections import Counter
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -259,6 +260,32 @@ def opening_towards(rec: KnownObject, pose: Pose) -> float:
     """The cardinal yaw from a receptacle's centre towards where the agent stands."""
     yaw = math.degrees(math.atan2(pose.x - rec.x, pose.z - rec.z)) % 360.0
     return float(int(round(yaw / 90.0)) % 4 * 90)
+
+
+def entry_face(rec: KnownObject, eye: tuple[float, float, float], seen: tuple[float, float, float]) -> float | None:
+    """The side (cardinal yaw) through which the sight line ``eye`` → ``seen`` enters the receptacle's box.
+
+    Why: contents seen inside an open receptacle were seen *through its open
+    face*, and that is the face the line crosses, not the side nearer the
+    agent: a fridge opening to +x seen from the south-east shows its eggs
+    through the +x face although the agent is more south than east. None
+    when the eye is inside the box or the line enters through top or bottom
+    (the open face is not known from it then).
+    """
+    x0, z0, x1, z1 = rec.footprint
+    lo = np.array([x0, rec.y_range[0], z0])
+    hi = np.array([x1, rec.y_range[1], z1])
+    o, d = np.asarray(eye, float), np.asarray(seen, float) - np.asarray(eye, float)
+    if np.all((o >= lo) & (o <= hi)):
+        return None
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(d >= 0, (lo - o) / d, (hi - o) / d)
+    t = np.where(np.abs(d) < 1e-12, -np.inf, t)
+    axis = int(np.argmax(t))
+    if axis == 1:
+        return None
+    positive = bool(d[axis] < 0)  # entered through the high face
+    return (0.0 if positive else 180.0) if axis == 2 else (90.0 if positive else 270.0)
 
 
 def side_free_fraction(m: SemanticMap, fp: tuple[float, float, float, float], yaw: float,
@@ -551,12 +578,24 @@ class AgentSession:
         """
         for rid in self.open_now - self.openings_seen:
             rec = self.known(rid)
-            if rec is not None and self.inside(rid):
+            if rec is not None and self.seen_inside(rid):
                 self._confirm_opening(rec, pose)
 
     def _confirm_opening(self, rec: KnownObject, pose: Pose) -> None:
-        """Contents of ``rec`` were seen from ``pose``: its open face looks towards there."""
-        self.openings[rec.object_id] = opening_towards(rec, pose)
+        """Contents of ``rec`` were seen from ``pose``: its open face is the one the sight line crossed.
+
+        The face comes from the line to the contents in view (:func:`entry_face`);
+        towards the agent only when no line says (contents seen before, none
+        in this frame).
+        """
+        eye = (pose.x, self.obs.intrinsics.camera_height, pose.z)
+        faces = [entry_face(rec, eye, (o.centroid[0], (o.y_range[0] + o.y_range[1]) / 2, o.centroid[1]))
+                 for o in self.seen_inside(rec.object_id)]
+        faces = [f for f in faces if f is not None]
+        if faces:
+            self.openings[rec.object_id] = Counter(faces).most_common(1)[0][0]
+        elif rec.object_id not in self.openings_seen:  # a confirmed face is not undone by a guess
+            self.openings[rec.object_id] = opening_towards(rec, pose)
         self.openings_seen.add(rec.object_id)
 
     def _sync_held(self, obs: Observation) -> None:
@@ -819,6 +858,16 @@ class AgentSession:
         """Known objects the map places inside an opened receptacle."""
         return [o for o in self.map.known_objects() if o.receptacle_id == object_id]
 
+    def seen_inside(self, object_id: str) -> list[KnownObject]:
+        """Those of :meth:`inside` in the current frame: only they show which way the receptacle opens.
+
+        Objects remembered inside from an earlier look (or put there by the
+        agent and guessed, :meth:`SemanticMap.place`) say nothing about the
+        face the agent looks through now.
+        """
+        view = self.in_view()
+        return [o for o in self.inside(object_id) if o.object_id in view]
+
     def sweep(self) -> None:
         """A vertical sweep without turning (60°, 30°, 0°, then back): shows shelves at every height."""
         h = self.pose.horizon
@@ -852,10 +901,11 @@ class AgentSession:
         here = opening_towards(rec, self.pose)
         candidates = self.opening_candidates(rec) or [here]
         self.sweep()
-        found = self.inside(rec.object_id)
-        if found:  # seen from here: the face is on this side
-            self._confirm_opening(rec, self.pose)
-            return found
+        if self.seen_inside(rec.object_id) or rec.object_id in self.openings_seen:
+            # seen from here, or its face already known from an earlier look: no walk round
+            if self.seen_inside(rec.object_id):
+                self._confirm_opening(rec, self.pose)
+            return self.inside(rec.object_id)
         intr = self.obs.intrinsics
         for yaw in [y for y in candidates if y != here][:max_walks]:
             rec = self.known(rec.object_id) or rec
@@ -871,12 +921,11 @@ class AgentSession:
             if not ok:
                 continue
             self.sweep()
-            found = self.inside(rec.object_id)
-            if found:
+            if self.seen_inside(rec.object_id):
                 self._confirm_opening(rec, self.pose)
-                return found
+                return self.inside(rec.object_id)
         self.openings[rec.object_id] = candidates[0]
-        return []
+        return self.inside(rec.object_id)
 
     def _failure_hint(self, kind: str, obj: KnownObject, error: str) -> str:
         """A next step for the model from the environment's failure message."""

@@ -43,7 +43,8 @@ class CommonsenseEntry:
 
 
 #: Abstract goal → concrete subgoals (fields of :class:`~eif_agent.models.goal.Goal`).
-#: Candidates are in preference order; the planner grounds the first one seen.
+#: Candidates are in preference order; the planner grounds the first object class seen, and waits
+#: for the first place while exploring (models/grounding.py).
 COMMONSENSE: dict[str, CommonsenseEntry] = {
     "drink": CommonsenseEntry(
         phrases=("I am thirsty", "I need something to drink", "get me a drink", "pour me a glass of water",

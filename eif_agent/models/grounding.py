@@ -6,7 +6,9 @@ Three cases, in order (the paper's claim is the third):
    object's handle (handles already given to another object role are
    skipped, so "two apples" means two different apples).
 2. **Not seen yet** while the house is still being explored → the class
-   itself; the controller explores for it.
+   itself; the controller explores for it. A receptacle role waits for its
+   *first* class while its first class is unseen (where a thing goes is the
+   request's choice); an object role takes the first of its classes seen.
 3. **Known absent** (``MapView.exploration_done()``, or the planner's
    patience is spent) → a *substitute*: a seen object that serves the same
    use, first from :data:`~eif_agent.models.commonsense.EQUIVALENTS` (a Mug
@@ -123,10 +125,16 @@ def ground(
         held_type = type_of(view.held, view)
         if held_type in role.classes:
             return Grounding(view.held, held_type, True)
-    for cls in role.classes:
+    # where the thing goes is the request's own choice: the first-named place is waited for while the
+    # house is explored (a counter seen first does not make the table the request meant a counter);
+    # which cup carries the drink is not, so an object role takes the first class seen
+    wait_for_first = role.kind == "receptacle" and not absent and len(role.classes) > 1
+    for i, cls in enumerate(role.classes):
         found = [o for o in view.of_type(cls, exclude) if _fits(o, role, carried)]
         if found:
             return Grounding(found[0].handle, found[0].object_type, True, alternatives=role.classes)
+        if wait_for_first and i == 0 and not view.of_type(cls):
+            return Grounding(cls, cls, False)
     # "put the apple on the sofa": no class named can take what is carried, so waiting for one is pointless
     # (a named receptacle is never refused for its type: puts go with forceAction, as in ALFRED and the paper)
     infeasible = role.kind == "receptacle" and carried in default_catalog() and not any(

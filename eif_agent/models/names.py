@@ -12,7 +12,7 @@ mean, in preference order:
    (its words, its joined name, its aliases, or :data:`EXTRA_ALIASES`) or a
    kind of thing (:data:`~eif_agent.models.commonsense.CATEGORY_NOUNS`).
    An ambiguous word keeps all its readings: "table" → DiningTable,
-   CoffeeTable, SideTable (the planner grounds the first one seen).
+   CoffeeTable, SideTable (the planner grounds the first one seen; a place waits for its first).
 3. Paraphrases: a noun after a determiner ("the novel", "a loaf") that no
    rule matched is embedded and compared with every catalog type; the
    nearest is taken when its cosine is at least :data:`EMBED_THRESHOLD` and

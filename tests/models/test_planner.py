@@ -75,6 +75,20 @@ def test_abstract_goal_is_planned_through_its_subgoals(planner: OfflinePlanner) 
     assert texts(steps)[:2] == ["Go to the Mug", "Pick up the Mug"] and steps[0].alternatives[:1] == ["Cup"]
 
 
+def test_the_first_named_place_is_waited_for_but_any_vessel_will_do(planner: OfflinePlanner) -> None:
+    """A drink goes to the DiningTable, its first place, while the house is explored; a seen CounterTop
+    serves only once the table is known absent. The vessel is the first drinkware class seen."""
+    mv = view(obj("Cup_1", 1.0), obj("CounterTop_1", 2.0))
+    steps = run(planner, "I'm thirsty", mv)
+    put = next(s for s in steps if s.action == "put")
+    assert steps[0].target == "Cup_1"  # not the unseen Mug named first
+    assert put.receptacle == "DiningTable" and not put.alternatives
+    done = run(planner, "I'm thirsty", mv.model_copy(update={"exhausted": True}))
+    assert next(s for s in done if s.action == "put").receptacle == "CounterTop_1"
+    seen = run(planner, "I'm thirsty", view(obj("Cup_1", 1.0), obj("CounterTop_1", 2.0), obj("DiningTable_1", 9.0)))
+    assert next(s for s in seen if s.action == "put").receptacle == "DiningTable_1"
+
+
 def test_seen_objects_are_grounded_by_handle(planner: OfflinePlanner) -> None:
     mv = view(obj("Tomato_1", 3.0), obj("Tomato_2", 1.0), obj("DiningTable_1", 4.0))
     steps = run(planner, "Move the tomato to the dining table", mv)

@@ -17,6 +17,7 @@ from eif_agent.tools.session import (
     infer_support,
     json_safe,
     redact,
+    entry_face,
     side_free_fraction,
 )
 
@@ -173,6 +174,18 @@ def test_pose_search_falls_back_to_a_sliver_only_after_both_lattices(monkeypatch
     monkeypatch.setattr(session_module, "plan_interaction", spy)
     s.interaction_pose(target)
     assert calls[:3] == [(0.2, 0.1, "pessimistic"), (0.2, 0.1, "optimistic"), (0.05, 0.03, "pessimistic")]
+
+
+def test_entry_face_is_the_side_the_sight_line_crosses() -> None:
+    """Seen from the south-east, eggs in a fridge that opens to +x were seen through +x, not -z."""
+    fridge = _known("Fridge|1", (5.3, 3.0, 6.0, 3.9), (0.0, 1.8))
+    egg = (5.8, 0.1, 3.6)
+    assert entry_face(fridge, (6.6, 1.5, 2.9), egg) == 90.0  # further south than east, line enters +x
+    assert entry_face(fridge, (5.6, 1.5, 1.5), egg) == 180.0
+    assert entry_face(fridge, (4.5, 1.5, 3.5), egg) == 270.0
+    assert entry_face(fridge, (5.6, 1.5, 5.0), egg) == 0.0
+    assert entry_face(fridge, (5.6, 1.0, 3.2), egg) is None  # the eye inside the box
+    assert entry_face(fridge, (5.7, 4.0, 3.5), egg) is None  # through the top: says nothing of the door
 
 
 def _known(oid: str, fp: tuple[float, float, float, float], y: tuple[float, float],
