@@ -75,10 +75,11 @@ MAX_FRONTIER_ATTEMPTS = 2
 #: explored while whole rooms lie behind the doors it saw.
 FALLBACK_FRACTIONS = (0.4, 0.15)
 #: (share of the target's box a pose must see, margin kept inside the reach), tried in turn. The
-#: first is the pose search's own; the second admits a sliver seen from the edge of reach: an
-#: object in a niche (a microwave between two walls of a rebuilt house) shows one side from a few
-#: standpoints only, and the simulator needs only a pixel. A pose of the first tier always wins.
-POSE_TIERS = ((0.2, 0.1), (0.05, 0.03))
+#: first is the pose search's own; the second admits a sliver seen from the very edge of reach:
+#: an object in a niche (a microwave between two walls of a rebuilt house) shows one side from a few
+#: standpoints only, a cloth at the back of an open toilet only from 1.50 m, where the sight line
+#: clears its lid, and the simulator needs only a pixel. A pose of the first tier always wins.
+POSE_TIERS = ((0.2, 0.1), (0.05, 0.0))
 #: Pose searches per navigate_to_object: the first from the map as it is, then re-aimed on arrival.
 POSE_ATTEMPTS = 3
 #: Steps a walk round to another face of an opened receptacle may take: the faces of one piece of
@@ -540,6 +541,7 @@ class AgentSession:
         if obs.last_action_success:
             if action in _MOVES:
                 self.metres += math.hypot(obs.pose.x - before.x, obs.pose.z - before.z)
+                self.navigator.on_moved(obs.pose)
         else:
             self.failures += 1
             if action in _MOVES:

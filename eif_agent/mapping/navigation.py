@@ -307,6 +307,14 @@ class NavGrid:
             self.known_free[ij] = False
             self.tight[ij] = False
 
+    def free_point(self, x: float, z: float) -> None:
+        """Mark a point passable and known free: the agent has stood there, whatever the map says."""
+        ij = self.index(x, z)
+        if ij is not None:
+            self.passable[ij] = True
+            self.known_free[ij] = True
+            self.tight[ij] = False
+
     def block_edge(self, a: Point, b: Point) -> None:
         """Forbid the step between two neighbouring points, both ways."""
         ia, ib = self.index(*a), self.index(*b)
@@ -536,14 +544,25 @@ class Navigator:
     final_horizon: float | None = None
     blocked_points: set[Point] = field(default_factory=set)
     blocked_edges: set[tuple[Point, Point]] = field(default_factory=set)
+    stood_points: set[Point] = field(default_factory=set)
     navgrid: NavGrid | None = None
     progress: int = 0
 
     def apply_memory(self, navgrid: NavGrid) -> NavGrid:
-        """A copy of ``navgrid`` with the remembered collisions blocked."""
-        if not self.blocked_points and not self.blocked_edges:
+        """A copy of ``navgrid`` with the points the agent stood on freed and the remembered collisions blocked.
+
+        Why the freed points: the map can close a passage behind the agent
+        (a door jamb's depth pixels spill onto the doorway's point, and that
+        point falls inside the safety margin), and an agent that walked into a
+        nook through it was then shut in: no path out on its own map
+        (short_dev 40). Where it stood, it fits; standing there also lifts an
+        earlier collision's block on the point (its edge stays blocked).
+        """
+        if not self.blocked_points and not self.blocked_edges and not self.stood_points:
             return navgrid
         ng = navgrid.copy()
+        for p in sorted(self.stood_points):
+            ng.free_point(*p)
         for p in sorted(self.blocked_points):
             ng.block_point(*p)
         for a, b in sorted(self.blocked_edges):
@@ -625,6 +644,12 @@ class Navigator:
             and self._locate(pose) == len(self.path) - 1
             and self.next_action(pose) is None
         )
+
+    def on_moved(self, pose: Pose) -> None:
+        """Remember a lattice point the agent stood on after a successful move (see :meth:`apply_memory`)."""
+        here = (round(pose.x / STEP) * STEP, round(pose.z / STEP) * STEP)
+        self.stood_points.add(here)
+        self.blocked_points.discard(here)  # it was not the point that stopped that move
 
     def on_collision(self, pose: Pose, action: str = "MoveAhead") -> bool:
         """Remember that ``action`` from ``pose`` was blocked and re-plan; False if no path remains."""

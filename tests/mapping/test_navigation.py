@@ -670,3 +670,19 @@ def test_astar_backends_timing() -> None:
         )
     assert np.median(times["numba"]) < np.median(times["python"])
     assert np.median(times["numba"]) < np.median(times["csgraph"])
+
+
+def test_points_the_agent_stood_on_stay_open() -> None:
+    """A map that closes the way back behind the agent must not shut it in (short_dev 40)."""
+    free = np.ones((3, 5), dtype=bool)
+    free[1, 1] = False  # the map now says the doorway point the agent walked through is blocked
+    ng = NavGrid.from_lattice(free)
+    nav = Navigator()
+    assert not nav.apply_memory(ng).passable[1, 1]
+    nav.on_moved(Pose(0.25, 0.25, 90.0, 0.0))
+    opened = nav.apply_memory(ng)
+    assert opened.passable[1, 1] and opened.known_free[1, 1] and not ng.passable[1, 1]  # a copy
+    nav.on_collision(Pose(0.0, 0.25, 90.0, 0.0))  # a collision into it later blocks it again...
+    assert not nav.apply_memory(ng).passable[1, 1]
+    nav.on_moved(Pose(0.25, 0.25, 0.0, 0.0))  # ...until the agent stands there once more
+    assert nav.apply_memory(ng).passable[1, 1] and (0.25, 0.25) not in nav.blocked_points

@@ -14,10 +14,10 @@ from eif_agent.tools.session import (
     AgentSession,
     JsonlTrace,
     SessionError,
+    entry_face,
     infer_support,
     json_safe,
     redact,
-    entry_face,
     side_free_fraction,
 )
 
@@ -173,7 +173,7 @@ def test_pose_search_falls_back_to_a_sliver_only_after_both_lattices(monkeypatch
                         else AgentSession.navgrid(s, unknown))
     monkeypatch.setattr(session_module, "plan_interaction", spy)
     s.interaction_pose(target)
-    assert calls[:3] == [(0.2, 0.1, "pessimistic"), (0.2, 0.1, "optimistic"), (0.05, 0.03, "pessimistic")]
+    assert calls[:3] == [(0.2, 0.1, "pessimistic"), (0.2, 0.1, "optimistic"), (0.05, 0.0, "pessimistic")]
 
 
 def test_entry_face_is_the_side_the_sight_line_crosses() -> None:
