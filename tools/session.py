@@ -58,7 +58,7 @@ from eif_agent.mapping.navigation import (
     path_cost_field,
 )
 from eif_agent.mapping.objects import KnownObject
-from eif_agent.mapping.poses import InteractionPose, Support, plan_interaction
+from eif_agent.mapping.poses import InteractionPose, Support, box_entry, plan_interaction
 from eif_agent.mapping.semantic_map import SemanticMap
 from eif_agent.perception.attention import RegionAttention
 from eif_agent.perception.base import FeatureExtractor, extract_observation
@@ -276,17 +276,14 @@ def entry_face(rec: KnownObject, eye: tuple[float, float, float], seen: tuple[fl
     x0, z0, x1, z1 = rec.footprint
     lo = np.array([x0, rec.y_range[0], z0])
     hi = np.array([x1, rec.y_range[1], z1])
-    o, d = np.asarray(eye, float), np.asarray(seen, float) - np.asarray(eye, float)
+    o = np.asarray(eye, float)
     if np.all((o >= lo) & (o <= hi)):
         return None
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.where(d >= 0, (lo - o) / d, (hi - o) / d)
-    t = np.where(np.abs(d) < 1e-12, -np.inf, t)
-    axis = int(np.argmax(t))
+    axis_a, high_a, _ = box_entry(o, np.asarray(seen, float), lo, hi)
+    axis, high = int(axis_a), bool(high_a)
     if axis == 1:
         return None
-    positive = bool(d[axis] < 0)  # entered through the high face
-    return (0.0 if positive else 180.0) if axis == 2 else (90.0 if positive else 270.0)
+    return (0.0 if high else 180.0) if axis == 2 else (90.0 if high else 270.0)
 
 
 def side_free_fraction(m: SemanticMap, fp: tuple[float, float, float, float], yaw: float,
@@ -835,11 +832,10 @@ class AgentSession:
             self.held = obj.object_id
             self.map.forget(obj.object_id)
         elif kind == "put":
-            put_id = held_before
             self.map.note_held(None)
             self.held = None  # the frame after the put mapped it where it landed, if it shows
-            if put_id is not None and self.known(put_id) is None:
-                self.map.place(put_id, obj, (self.pose.x, self.pose.z), self.steps)  # remember where it went
+            if held_before is not None and self.known(held_before) is None:
+                self.map.place(held_before, obj, (self.pose.x, self.pose.z), self.steps)  # remember where it went
         elif kind == "open":
             self.map.note_opened(obj.object_id)
             if _is_receptacle(self.catalog, obj.object_type):
@@ -903,9 +899,10 @@ class AgentSession:
         here = opening_towards(rec, self.pose)
         candidates = self.opening_candidates(rec) or [here]
         self.sweep()
-        if self.seen_inside(rec.object_id) or rec.object_id in self.openings_seen:
+        seen_here = bool(self.seen_inside(rec.object_id))
+        if seen_here or rec.object_id in self.openings_seen:
             # seen from here, or its face already known from an earlier look: no walk round
-            if self.seen_inside(rec.object_id):
+            if seen_here:
                 self._confirm_opening(rec, self.pose)
             return self.inside(rec.object_id)
         intr = self.obs.intrinsics

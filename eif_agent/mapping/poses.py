@@ -201,6 +201,26 @@ def _line_of_sight(
     return ~before & (run <= final_run)
 
 
+def box_entry(origin: np.ndarray, target: np.ndarray, lo: np.ndarray,
+              hi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where the line ``origin`` → ``target`` enters the box ``lo``..``hi`` (x, y, z), per line.
+
+    Returns the axis of the face it enters through (0 x, 1 y, 2 z), whether
+    that is the box's high face, and the line parameter of the entry (slab
+    method; shapes broadcast, the last axis is x, y, z).
+    """
+    d = target - origin
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_lo = (lo - origin) / d
+        t_hi = (hi - origin) / d
+    near = np.where(d >= 0, t_lo, t_hi)  # entry parameter per axis
+    near = np.where(np.abs(d) < 1e-12, -np.inf, near)
+    axis = np.argmax(near, axis=-1)
+    t_in = np.take_along_axis(near, axis[..., None], axis=-1)[..., 0]
+    high = np.take_along_axis(d < 0, axis[..., None], axis=-1)[..., 0]
+    return axis, high, t_in
+
+
 def _entry_ok(cam: np.ndarray, pts: np.ndarray, support: Support, inset: float) -> np.ndarray:
     """For points inside an open container: does the sight line enter through the opening?
 
@@ -216,22 +236,13 @@ def _entry_ok(cam: np.ndarray, pts: np.ndarray, support: Support, inset: float) 
     inside = np.all((pts >= lo - 1e-6) & (pts <= hi + 1e-6), axis=-1)
     o = cam[:, None, :]
     d = pts - o
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t_lo = (lo - o) / d
-        t_hi = (hi - o) / d
-    near = np.where(d >= 0, t_lo, t_hi)  # entry parameter per axis
-    near = np.where(np.abs(d) < 1e-12, -np.inf, near)
-    axis = np.argmax(near, axis=-1)
-    t_in = np.take_along_axis(near, axis[..., None], axis=-1)
-    positive_side = np.take_along_axis(d < 0, axis[..., None], axis=-1)[
-        ..., 0
-    ]  # entered through the hi face
+    axis, positive_side, t_in = box_entry(o, pts, lo, hi)
     if support.opening == "top":
         want_axis, want_pos = 1, True
     else:
         yaw = int(round(float(support.opening) / 90.0)) % 4  # type: ignore[arg-type]
         want_axis, want_pos = ((2, True), (0, True), (2, False), (0, False))[yaw]
-    entry = o + t_in * d  # (P, S, 3)
+    entry = o + t_in[..., None] * d  # (P, S, 3)
     others = [a for a in range(3) if a != want_axis]
     lo_in = np.minimum(lo + inset, (lo + hi) / 2)
     hi_in = np.maximum(hi - inset, (lo + hi) / 2)
@@ -492,6 +503,7 @@ __all__ = [
     "InteractionPlan",
     "InteractionPose",
     "Support",
+    "box_entry",
     "interaction_pose",
     "plan_interaction",
 ]
