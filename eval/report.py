@@ -12,6 +12,11 @@ never disagree with its runs. Layout:
   number over 3 episodes is not a number over 200.
 - **Ablations**: the same blocks with one row per ablation (and the full
   method as the reference row).
+- **Paired comparison**: every other run against a reference run (the
+  full method by default) on the episodes both ran: the episodes only one
+  of them solves, the exact McNemar p-value of the SR gap and a bootstrap
+  95 % interval of the GC gap (:mod:`eif_agent.eval.paired`). A gap of one
+  or two episodes reads as what it is.
 - Per task type SR, failure causes, and PNG bar charts per metric plus one
   of failure causes.
 
@@ -32,6 +37,7 @@ from typing import Any
 
 from eif_agent.errors import InvalidArgumentError, MissingDataError
 from eif_agent.eval.episodes import GROUP_TITLES, GROUPS, SCALE_TITLES, SCALES
+from eif_agent.eval.paired import compare_runs
 from eif_agent.eval.runner import MANIFEST, RESULTS, read_results, summarize
 
 METRICS: tuple[str, ...] = ("SR", "PLWSR", "GC", "PLWGC", "Path")
@@ -146,9 +152,58 @@ def _blocks(rows: list[tuple[str, Run]], published: bool, first: str = "Method")
     return out
 
 
-def render_markdown(runs: list[Run], *, published: bool = False, charts: dict[str, str] | None = None) -> str:
+#: Discordant episodes listed by key in a paired cell when a side has at most this many.
+LIST_KEYS_UP_TO = 8
+
+
+def pick_reference(runs: list[Run], reference: str | Path | None = None) -> Run | None:
+    """The run the others are paired against: ``reference`` (a folder given), else the first full method
+    run of ``ours``, else the first run without an ablation."""
+    if reference is not None:
+        want = Path(reference).resolve()
+        found = next((r for r in runs if r.path.resolve() == want), None)
+        if found is None:
+            raise InvalidArgumentError(f"--reference {reference} is not one of the folders given",
+                                       hint="name one of the DIR arguments")
+        return found
+    full = [r for r in runs if r.ablation is None]
+    return next((r for r in full if r.config.get("method") in (None, "ours")), full[0] if full else None)
+
+
+def _paired_section(runs: list[Run], reference: Run | None) -> list[str]:
+    if reference is None or len(runs) < 2:
+        return ["", "(needs two runs, one of them without an ablation)"]
+    setting = (reference.config.get("goal_rules"), reference.config.get("averaging"))
+    out = ["", f"Reference: **{reference.label}**. Each table pairs it with one run on the episodes both ran. "
+           "*only …*: episodes that run solves and the other does not (listed when few); *p*: exact McNemar "
+           "test of the SR gap (two-sided; small means unlikely to be chance); GC Δ with a paired bootstrap "
+           f"95 % interval ({reference.config.get('averaging')} averaging). Differences are reference minus other, "
+           "in percentage points."]
+    for other in runs:
+        if other is reference:
+            continue
+        if (other.config.get("goal_rules"), other.config.get("averaging")) != setting:
+            out += ["", f"**vs {other.label}**: not paired (other goal rules or averaging)."]
+            continue
+        cells = compare_runs(reference.records, other.records, setting[1] or "alfred")
+        out += ["", f"**vs {other.label}**", "",
+                f"| Cell | n | only {reference.label} | only {other.label} | SR Δ | p | GC Δ [95 % CI] |",
+                "|---|--:|---|---|--:|--:|--:|"]
+        for c in cells:
+            sides = [f"{len(keys)}" + (f" ({', '.join(keys)})" if 0 < len(keys) <= LIST_KEYS_UP_TO else "")
+                     for keys in (c.only_reference, c.only_other)]
+            out.append(f"| {GROUP_TITLES[c.group]} · {c.scale} | {c.n} | {sides[0]} | {sides[1]} | "
+                       f"{c.sr_diff:+.2f} | {c.p_value:.2f} | {c.gc_diff:+.2f} [{c.gc_low:+.2f}, {c.gc_high:+.2f}] |")
+        if not cells:
+            out.append("| (no shared episodes) | 0 | | | | | |")
+    return out
+
+
+def render_markdown(runs: list[Run], *, published: bool = False, charts: dict[str, str] | None = None,
+                    reference: str | Path | None = None) -> str:
     """The report as Markdown (``charts``: metric -> image path relative to the report)."""
     _labels(runs)
+    ref = pick_reference(runs, reference)
     methods = [r for r in runs if r.ablation is None]
     ablations = [r for r in runs if r.ablation is not None]
     lines = ["# Evaluation report", ""]
@@ -172,6 +227,7 @@ def render_markdown(runs: list[Run], *, published: bool = False, charts: dict[st
         lines += _blocks(reference + [(r.label, r) for r in ablations], False, "Ablation")
     else:
         lines += ["", "(no ablation runs were given)"]
+    lines += ["", "## Paired comparison", *_paired_section(runs, ref)]
     lines += ["", "## SR by task type", "", *_task_type_table(runs)]
     lines += ["", "## Failure causes", "", *_failure_table(runs)]
     if charts:
@@ -265,19 +321,20 @@ def save_charts(runs: list[Run], out_dir: Path, stem: str, *, published: bool = 
 
 
 def write_report(dirs: list[str | Path], out: str | Path = "report.md", *, published: bool = False,
-                 charts: bool = True) -> Path:
+                 charts: bool = True, reference: str | Path | None = None) -> Path:
     """Read the folders, write ``out`` and its PNGs beside it; returns the Markdown path."""
     if not dirs:
         raise InvalidArgumentError("no results folders given")
     runs = [load_run(d) for d in dirs]
     _labels(runs)
+    pick_reference(runs, reference)  # a bad --reference fails before anything is written
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     images: dict[str, str] = {}
     if charts:
         for name, path in save_charts(runs, out.parent, out.stem, published=published).items():
             images[name] = path.name
-    out.write_text(render_markdown(runs, published=published, charts=images), encoding="utf-8")
+    out.write_text(render_markdown(runs, published=published, charts=images, reference=reference), encoding="utf-8")
     return out
 
 
@@ -290,6 +347,9 @@ def add_report_parser(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--published", action="store_true",
                    help="add the paper's published numbers (labelled not comparable)")
     p.add_argument("--no-charts", action="store_true", help="tables only")
+    p.add_argument("--reference", metavar="DIR", default=None,
+                   help="the folder the paired comparison pairs every other run with (default: the first "
+                        "full-method run of ours)")
     p.set_defaults(func=cmd_report)
     return p
 
@@ -299,7 +359,8 @@ def cmd_report(args: argparse.Namespace) -> int:
     from eif_agent.errors import EifError
 
     try:
-        path = write_report(args.dirs, args.out, published=args.published, charts=not args.no_charts)
+        path = write_report(args.dirs, args.out, published=args.published, charts=not args.no_charts,
+                            reference=args.reference)
     except EifError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -94,7 +94,7 @@ def test_methods_ablations_charts(tmp_path: Path) -> None:
     out = write_report(dirs, tmp_path / "rep" / "table.md")
     md = out.read_text()
     methods = md.split("## Table I", 1)[1].split("## Ablations", 1)[0]
-    ablations = md.split("## Ablations", 1)[1].split("## SR by task type", 1)[0]
+    ablations = md.split("## Ablations", 1)[1].split("## Paired comparison", 1)[0]
     assert "| ours |" in methods and "| film |" in methods and "no-frontiers" not in methods
     assert "| no-frontiers |" in ablations and "| none (full method: ours) |" in ablations
     assert "film" not in ablations
