@@ -15,6 +15,10 @@ counter (docs/models.md, "Parser accuracy").
   type ("fruit", "a drink") → the catalog types that are one.
 - :data:`CATEGORY_PLACES`: where a kind of thing is worked on when the
   sentence names no destination (ingredients: the CounterTop).
+- :data:`PURPOSE_KINDS`: words beside "something" that say what kind of
+  thing it is ("something to eat", "read something", "something fresh").
+- :data:`CATEGORY_TREATMENTS`: what a kind-of-thing word needs done to be
+  that thing (a drink is a vessel filled at the tap).
 - :data:`EQUIVALENTS`: which seen object serves the same use when the named
   one is absent (the paper's substitution, e.g. a Mug for a Cup).
 - :data:`STORAGE`: which closed receptacles usually hide which objects
@@ -120,6 +124,23 @@ CATEGORY_NOUNS: dict[str, tuple[str, ...]] = {
     "cutlery": ("Fork", "Spoon", "Knife", "ButterKnife"),
     "silverware": ("Fork", "Spoon", "Knife", "ButterKnife"),
     "utensil": ("Fork", "Spoon", "Knife", "Spatula", "Ladle"),
+}
+
+#: A word beside a generic object ("something to eat", "read something", "something fresh") → the catalog
+#: types of that kind, best first. Why: "something" alone affords anything pickupable; the purpose narrows it.
+PURPOSE_KINDS: dict[str, tuple[str, ...]] = {
+    "eat": FOOD,
+    "edible": FOOD,
+    "fresh": ("Apple", "Tomato", "Lettuce", "Potato", "Egg"),  # produce (and eggs); bread is not "fresh"
+    "drink": DRINKWARE,
+    "read": ("Book", "Newspaper"),
+}
+
+#: Kind-of-thing words whose things need a state change to be that thing: "a drink" is a vessel with
+#: water in it, and the simulator fills what lies in a sink basin under a running faucet (the clean step).
+CATEGORY_TREATMENTS: dict[str, tuple[str, ...]] = {
+    "drink": ("clean",),
+    "beverage": ("clean",),
 }
 
 #: Kind-of-thing words that say where the thing is worked on when the sentence names no destination:

@@ -14,6 +14,9 @@ field, and adds what a planner needs to act on it:
 - ``slice_after_place`` / ``toggle_when``: where slicing and switching a
   lamp sit relative to placing (ALFRED slices first and toggles while
   holding; the hard tasks also place-then-slice and place-then-toggle).
+- ``object_from``: the closed receptacle a kind-of-thing object is to be
+  taken out of ("an item from the fridge"): any food seen on the counter
+  is not what was asked for.
 - ``subgoals``: a sequence of concrete goals (two objects to place, the
   expansion of "make breakfast"). A goal with subgoals is done when each
   subgoal is; its own target fields mirror the first subgoal.
@@ -54,6 +57,7 @@ class Goal(BaseModel):
     parent_target: str | None = None
     parent_candidates: list[str] = Field(default_factory=list)
     mrecep_target: str | None = None
+    object_from: list[str] = Field(default_factory=list)
     toggle_target: str | None = None
     toggle_candidates: list[str] = Field(default_factory=list)
     sliced: bool = False

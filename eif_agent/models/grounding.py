@@ -52,7 +52,10 @@ class Role:
     "put the apple on the table" must receive whatever the apple role became);
     ``must_fit`` the appliances an object's treatments put it in, so a
     stand-in for a Bottle to chill must fit in the Fridge (a SoapBottle,
-    similar as the words are, does not).
+    similar as the words are, does not). ``inside`` names the receptacle
+    role an object is taken out of ("an item from the fridge"): only what
+    was seen inside that receptacle grounds it, until the receptacle has
+    been looked into and holds none of the classes (then any will do).
     """
 
     name: str
@@ -60,6 +63,7 @@ class Role:
     kind: RoleKind
     holds: str | None = None
     must_fit: tuple[str, ...] = ()  # appliances a carried object must go into (heat: Microwave, ...)
+    inside: str | None = None  # receptacle role the object comes out of
 
 
 @dataclass(frozen=True)
@@ -125,6 +129,14 @@ def ground(
         held_type = type_of(view.held, view)
         if held_type in role.classes:
             return Grounding(view.held, held_type, True)
+    source = bound.get(role.inside) if role.inside else None
+    if source is not None:
+        inside = [o for cls in role.classes for o in view.of_type(cls, exclude) if o.receptacle == source]
+        if inside:
+            return Grounding(inside[0].handle, inside[0].object_type, True, alternatives=role.classes)
+        if source not in view.searched and source not in view.opened:
+            return Grounding(role.classes[0], role.classes[0], False, alternatives=role.classes[1:])
+        # looked inside and none of the classes is there: the request's source is out of them; any will do
     # where the thing goes is the request's own choice: the first-named place is waited for while the
     # house is explored (a counter seen first does not make the table the request meant a counter);
     # which cup carries the drink is not, so an object role takes the first class seen

@@ -28,7 +28,15 @@ from collections.abc import Sequence
 from typing import Any
 
 from eif_agent.envs.house.catalog import default_catalog
-from eif_agent.models.commonsense import CATEGORY_PLACES, COMMONSENSE, DRINKWARE, FOOD, STORAGE
+from eif_agent.models.commonsense import (
+    CATEGORY_PLACES,
+    CATEGORY_TREATMENTS,
+    COMMONSENSE,
+    DRINKWARE,
+    FOOD,
+    PURPOSE_KINDS,
+    STORAGE,
+)
 from eif_agent.models.embeddings import default_embedder, text_vectors
 from eif_agent.models.goal import Goal, Treatment, classify
 from eif_agent.models.names import DETERMINERS, Mention, find_mentions, tokenize
@@ -72,7 +80,7 @@ def parse_instruction(text: str, *, embedder: Any | None = None, use_embeddings:
     else:
         generic = any(w in GENERIC_OBJECT for w in tokens)
         cued = any(cues[k] is not None for k in ("heat", "cool", "clean", "sliced", "look"))
-        afforded = _afforded(cues, roles) if generic or cued else None
+        afforded = _afforded(cues, roles, tokens) if generic or cued else None
         constrained = cued or bool(roles["source"] or roles["opened"])
         abstract = None if (afforded and generic and constrained) else _abstract(text, tokens, emb)
         if abstract is not None:
@@ -196,6 +204,9 @@ def _concrete(text: str, tokens: list[str], cues: dict[str, int | None], roles: 
         common["slice_after_place"] = (cues["slice"] > cues["place"]) != flipped
     parent = list(dests[-1].classes) if dests and not look else []
     units = [(m, n) for m, n in objects for _ in range(n)]
+    if len(units) == 1 and units[0][0].category:
+        common["treatments"] = _category_treatments(units[0][0], treatments)
+        common["object_from"] = _taken_from(roles)
     if len(units) >= 2 and not treatments and not look and mrecep is None:
         pairs = [list(d.classes) for d in dests] if len(dests) == len(units) else [parent] * len(units)
         subgoals = [Goal(instruction=text, task_type="pick_and_place_simple", object_candidates=list(m.classes),
@@ -209,13 +220,51 @@ def _concrete(text: str, tokens: list[str], cues: dict[str, int | None], roles: 
                 source=_source(objects), **common)
 
 
-def _afforded(cues: dict[str, int | None], roles: dict[str, list[Any]]) -> Mention | None:
+def _category_treatments(m: Mention, treatments: list[Treatment]) -> list[Treatment]:
+    """A kind-of-thing word's own state change goes first: "a cold drink" is filled, then chilled."""
+    own: list[Treatment] = list(CATEGORY_TREATMENTS.get(m.phrase, ()))  # type: ignore[arg-type]
+    return list(dict.fromkeys([*own, *treatments]))
+
+
+def _taken_from(roles: dict[str, list[Any]]) -> list[str]:
+    """ "An item from the fridge": the closed receptacle a kind-of-thing object comes out of.
+
+    Only an openable receptacle counts: there the agent can look inside and
+    know what it holds, and "from the fridge" singles out its contents ("the
+    fruit off the table" is a place the map cannot tell apart from beside it).
+    """
+    cat = default_catalog()
+    for m in roles["source"]:
+        spec = cat.get(m.classes[0]) if m.classes[0] in cat else None
+        if spec is not None and spec.openable and spec.receptacle:
+            return list(m.classes)
+    return []
+
+
+def _purpose(tokens: list[str]) -> tuple[str, ...] | None:
+    """The kind a purpose word beside "something" names (:data:`PURPOSE_KINDS`): "something to eat",
+    "something edible", "read something"."""
+    for i, w in enumerate(tokens):
+        if w not in GENERIC_OBJECT:
+            continue
+        near = [tokens[i - 1] if i > 0 else "", tokens[i + 1] if i + 1 < len(tokens) else ""]
+        if near[1] == "to" and i + 2 < len(tokens):
+            near.append(tokens[i + 2])
+        for word in near:
+            if word in PURPOSE_KINDS:
+                return PURPOSE_KINDS[word]
+    return None
+
+
+def _afforded(cues: dict[str, int | None], roles: dict[str, list[Any]],
+              tokens: Sequence[str] = ()) -> Mention | None:
     """ "An object" as the catalog types that allow everything asked of it, food and drinkware first.
 
     An object taken *from* a receptacle is one it holds (:data:`STORAGE`
     where known, else its ``receives``); each treatment keeps the types its
     appliance receives (heat: Microwave, cool: Fridge, clean: SinkBasin);
-    slicing keeps the sliceable ones.
+    slicing keeps the sliceable ones; a purpose word keeps its kind
+    ("something to eat": food, in :data:`PURPOSE_KINDS` order).
     """
     cat = default_catalog()
     pool = {s.name for s in cat if s.pickupable and not s.name.endswith(("Sliced", "Cracked"))}
@@ -228,9 +277,12 @@ def _afforded(cues: dict[str, int | None], roles: dict[str, list[Any]]) -> Menti
             pool &= set(cat.get(rec).receives)
     if cues["sliced"] is not None:
         pool &= {s.name for s in cat if s.sliceable}
+    kind = _purpose(list(tokens))
+    if kind is not None and pool & set(kind):
+        pool &= set(kind)
     if not pool:
         return None
-    preferred = [*FOOD, *DRINKWARE]
+    preferred = [*(kind or ()), *FOOD, *DRINKWARE]
     ranked = sorted(pool, key=lambda n: (preferred.index(n) if n in preferred else len(preferred), n))
     return Mention(-1, -1, "object", tuple(ranked[:MAX_AFFORDED]), category=True)
 

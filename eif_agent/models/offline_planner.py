@@ -14,6 +14,8 @@ each step's target in the map (:mod:`~eif_agent.models.grounding`):
 - sliced: pick up a Knife, slice the object, put the Knife down, then carry the slice (or, for
   place-then-slice, slice it where it was placed);
 - look_at: carry the object to a lamp and turn it on; place-then-toggle / toggle-first likewise;
+- taken out of a closed receptacle ("an item from the fridge"): Go to the Fridge, Open the Fridge
+  first; the object is then grounded in what was seen inside (``Role.inside``);
 - several units (pick two, abstract goals): one after the other, then "Task completed."
 
 Why stateless: the step to write is ``len(done_steps)`` of a plan that
@@ -76,9 +78,10 @@ def expand(goal: Goal) -> tuple[list[Proto], dict[str, Role]]:
         fits = tuple(APPLIANCE[t][0] for t in unit.treatments)
 
         def role(name: str, classes: Sequence[str], kind: Any, holds: str | None = None, s: str = sfx,
-                 f: tuple[str, ...] = fits) -> str:
+                 f: tuple[str, ...] = fits, inside: str | None = None) -> str:
             must = f if kind == "object" and name in ("object", "piece") else ()
-            roles[name + s] = Role(name + s, tuple(classes), kind, None if holds is None else holds + s, must)
+            roles[name + s] = Role(name + s, tuple(classes), kind, None if holds is None else holds + s, must,
+                                   inside)
             return name + s
 
         def go(action: StepAction, target: str, receptacle: str | None = None) -> None:
@@ -91,7 +94,11 @@ def expand(goal: Goal) -> tuple[list[Proto], dict[str, Role]]:
             if unit.parent_candidates and not unit.toggle_candidates:  # "go to the sofa"
                 protos.append(Proto("navigate", role("parent", unit.parent_candidates, "receptacle")))
             continue
-        obj = role("object", unit.object_candidates, "object")
+        source = None
+        if unit.object_from:  # "an item from the fridge": open it and take what is inside
+            source = role("source", unit.object_from, "receptacle")
+            go("open", source)
+        obj = role("object", unit.object_candidates, "object", inside=source)
         carry, carry_base = obj, "object"
         if unit.sliced and not unit.slice_after_place:
             knife = role("knife", KNIVES, "tool")

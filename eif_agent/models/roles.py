@@ -27,7 +27,7 @@ SLICE_VERBS = frozenset({"slice", "slicing", "chop", "chopping", "dice", "dicing
 SLICE_ADJ = frozenset({"sliced", "chopped", "diced", "slices"})
 LOOK = frozenset({"look", "examine", "examining", "inspect", "inspecting", "check", "study", "view", "observe",
                   "read", "see", "inspection", "examination"})
-LIGHT = frozenset({"light", "lamp", "lit", "illuminate", "illuminated", "bright", "brightness"})
+LIGHT = frozenset({"light", "lamp", "lit", "illuminate", "illuminated", "bright", "brightness", "dark", "darkness"})
 _PLACE = ("put", "place", "set", "move", "bring", "leave", "drop", "store", "deposit", "position", "transfer",
           "return", "keep", "carry", "lay", "insert", "serve", "hang", "stash")
 PLACE = frozenset({*_PLACE, "putting", "placing", "setting", "moving", "bringing", "leaving", "dropping", "storing",

@@ -170,3 +170,39 @@ def test_goal_is_json_safe_and_classify_is_stable(embedder) -> None:
     g = parse("Put two apples on the table", embedder)
     again = Goal.model_validate_json(g.model_dump_json())
     assert again == g and classify(again) == g.task_type
+
+
+@pytest.mark.parametrize(
+    ("text", "first", "kinds"),
+    [
+        ("Could you warm up something to eat and serve it on the desk?", "Apple", {"Apple", "Bread", "Egg"}),
+        ("Bring me something to read and give me some light.", "Book", {"Book", "Newspaper"}),
+        ("Wash something fresh and keep it cold for later.", "Apple", {"Apple", "Tomato", "Lettuce"}),
+    ],
+)
+def test_a_purpose_word_says_what_kind_of_something(text: str, first: str, kinds: set[str], embedder) -> None:
+    g = parse(text, embedder)
+    assert g.object_target == first and kinds <= set(g.object_candidates)
+    assert not {"Mug", "Cup", "Bottle"} & set(g.object_candidates)  # "something" alone would allow them
+
+
+def test_reading_in_the_dark_is_reading_under_a_lamp(embedder) -> None:
+    g = parse("I want to read something, but it is too dark.", embedder)
+    assert g.task_type == "look_at_obj_in_light" and g.object_candidates == ["Book", "Newspaper"]
+    assert g.toggle_candidates and g.toggle_when == "holding"
+
+
+def test_a_drink_is_filled_before_it_is_chilled_or_served(embedder) -> None:
+    g = parse("I need a drink on the coffee table.", embedder)
+    assert g.treatments == ["clean"] and g.parent_target == "CoffeeTable" and g.object_target == "Mug"
+    assert parse("Put a cold drink on the desk.", embedder).treatments == ["clean", "cool"]
+    assert parse("Put the mug on the desk.", embedder).treatments == []  # a named vessel is just carried
+
+
+def test_a_kind_of_thing_from_a_closed_receptacle_is_taken_out_of_it(embedder) -> None:
+    g = parse("Retrieve an item from the fridge and place it on the dining table", embedder)
+    assert g.object_from == ["Fridge"] and g.parent_target == "DiningTable"
+    assert parse("Take something out of the drawer and put it on the bed.", embedder).object_from == ["Drawer"]
+    # a named class is the object itself, and an open surface is no container to look into
+    assert parse("Retrieve the tomato from the fridge and set it on the table.", embedder).object_from == []
+    assert parse("Take a fruit off the counter and put it in the bowl.", embedder).object_from == []

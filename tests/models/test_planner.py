@@ -173,3 +173,34 @@ def test_unusable_receptacle_is_replaced(planner: OfflinePlanner) -> None:
     put = planner.next_step("Put the cup on the dresser", done, full)
     assert put.receptacle == "SideTable_1" and put.substitution.why == "unusable"
     assert "the Dresser cannot be used" in put.text
+
+
+def inside(handle: str, receptacle: str, d: float = 1.0) -> KnownObjectView:
+    return obj(handle, d).model_copy(update={"inside_opened_receptacle": True, "receptacle": receptacle})
+
+
+def test_an_item_from_the_fridge_is_one_seen_inside_it(planner: OfflinePlanner) -> None:
+    text = "Retrieve an item from the fridge and place it on the dining table"
+    loose = obj("Apple_1", 0.5)  # nearer, but on the counter: not what was asked for
+    done: list[PlanStep] = []
+    mv = view(obj("Fridge_1"), loose, obj("DiningTable_1"))
+    for want in ("Go to the Fridge", "Open the Fridge"):
+        step = planner.next_step(text, done, mv)
+        assert step.text.endswith(want) and step.target == "Fridge_1"
+        done.append(step)
+    # opened but not looked into yet: wait for the look inside instead of taking the loose apple
+    assert planner.next_step(text, done, mv).target == "Apple"
+    mv = view(obj("Fridge_1"), loose, inside("Egg_1", "Fridge_1"), obj("DiningTable_1")).model_copy(
+        update={"opened": ["Fridge_1"], "searched": ["Fridge_1"]})
+    step = planner.next_step(text, done, mv)
+    assert step.text.endswith("Go to the Egg") and step.target == "Egg_1"
+    assert texts(run(planner, text, mv))[2:] == ["Go to the Egg", "Pick up the Egg", "Go to the DiningTable",
+                                                "Put the Egg on the DiningTable", "Task completed."]
+
+
+def test_an_empty_source_lets_any_instance_serve(planner: OfflinePlanner) -> None:
+    text = "Retrieve an item from the fridge and place it on the dining table"
+    mv = view(obj("Fridge_1"), obj("Apple_1"), obj("DiningTable_1")).model_copy(
+        update={"opened": ["Fridge_1"], "searched": ["Fridge_1"]})
+    steps = run(planner, text, mv)
+    assert texts(steps)[2:4] == ["Go to the Apple", "Pick up the Apple"] and steps[2].target == "Apple_1"
