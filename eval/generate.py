@@ -424,12 +424,14 @@ def _abstract_tidy(rng: np.random.Generator, f: Facts) -> Draft | None:
 
 
 def _abstract_read(rng: np.random.Generator, f: Facts) -> Draft | None:
-    reading, lamp = f.present(READING), _choice(rng, f.present(LAMPS))
-    if not reading or lamp is None:
+    reading, lamps = f.present(READING), f.present(LAMPS)
+    if not reading or not lamps:
         return None
     text = _say(rng, ("I want to read something, but it is too dark.", "Bring me something to read and give me some light."))
-    return Draft("look_at_obj_in_light", _pp(reading, "", toggle=lamp), text,
-                 f"Something to read ({', '.join(words(t) for t in reading)}) held under the {words(lamp)}.")
+    # the request names no lamp, so any lamp in the house gives the light (a goal naming one would be arbitrary)
+    return Draft("look_at_obj_in_light", _pp(reading, "", toggle=", ".join(lamps)), text,
+                 f"Something to read ({', '.join(words(t) for t in reading)}) held under a "
+                 f"{' or a '.join(words(t) for t in lamps)}.")
 
 
 def _abstract_from_storage(rng: np.random.Generator, f: Facts) -> Draft | None:

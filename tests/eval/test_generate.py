@@ -136,3 +136,24 @@ def test_words() -> None:
     assert words("DiningTable") == "dining table"
     assert words("TVStand") == "TV stand"
     assert words("SinkBasin") == "sink"
+
+
+def test_a_request_for_some_light_accepts_every_lamp_in_the_house() -> None:
+    """ "Give me some light" names no lamp: the goal must not single one out (seed 1 once asked for a
+    FloorLamp where the agent rightly lit a DeskLamp)."""
+    import numpy as np
+
+    from eif_agent.envs.house.catalog import default_catalog
+    from eif_agent.eval.generate import LAMPS, Facts, _abstract_read
+
+    checked = 0
+    for seed in range(40):
+        house = generate_house(seed=seed, scale="normal")
+        facts = Facts(house, default_catalog())
+        draft = _abstract_read(np.random.default_rng(seed), facts)
+        if draft is None:
+            continue
+        lamps = [t.strip() for t in draft.params.toggle_target.split(",")]
+        assert lamps == facts.present(LAMPS)
+        checked += len(lamps) > 1
+    assert checked, "no house with two lamp types among the seeds tried"
