@@ -170,6 +170,11 @@ def pick_reference(runs: list[Run], reference: str | Path | None = None) -> Run 
     return next((r for r in full if r.config.get("method") in (None, "ours")), full[0] if full else None)
 
 
+def _p(value: float) -> str:
+    """A p-value to three decimals; below 0.001 as "<0.001" (20 discordant episodes to 0 is 2e-06)."""
+    return "<0.001" if value < 0.001 else f"{value:.3f}"
+
+
 def _paired_section(runs: list[Run], reference: Run | None) -> list[str]:
     if reference is None or len(runs) < 2:
         return ["", "(needs two runs, one of them without an ablation)"]
@@ -193,7 +198,7 @@ def _paired_section(runs: list[Run], reference: Run | None) -> list[str]:
             sides = [f"{len(keys)}" + (f" ({', '.join(keys)})" if 0 < len(keys) <= LIST_KEYS_UP_TO else "")
                      for keys in (c.only_reference, c.only_other)]
             out.append(f"| {GROUP_TITLES[c.group]} · {c.scale} | {c.n} | {sides[0]} | {sides[1]} | "
-                       f"{c.sr_diff:+.2f} | {c.p_value:.2f} | {c.gc_diff:+.2f} [{c.gc_low:+.2f}, {c.gc_high:+.2f}] |")
+                       f"{c.sr_diff:+.2f} | {_p(c.p_value)} | {c.gc_diff:+.2f} [{c.gc_low:+.2f}, {c.gc_high:+.2f}] |")
         if not cells:
             out.append("| (no shared episodes) | 0 | | | | | |")
     return out

@@ -78,7 +78,7 @@ def test_report_section_and_reference(tmp_path: Path, capsys: pytest.CaptureFixt
     section = md.split("## Paired comparison", 1)[1].split("## SR by task type", 1)[0]
     assert "Reference: **ours**" in section  # the full method of ours, though given second
     row = table_row(section, "vs film", "Target-specific short · normal")
-    assert row[:5] == ["4", "2 (d:0, d:2)", "1 (d:3)", "+25.00", "1.00"]
+    assert row[:5] == ["4", "2 (d:0, d:2)", "1 (d:3)", "+25.00", "1.000"]
     assert "**vs llm-planner (paper rules)**: not paired" in section
     md = write_report([a, b], tmp_path / "r2.md", charts=False, reference=b).read_text()
     assert "Reference: **film**" in md
