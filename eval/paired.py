@@ -57,11 +57,6 @@ class PairedCell:
     gc_low: float
     gc_high: float
 
-    def to_dict(self) -> dict[str, Any]:
-        return {"group": self.group, "scale": self.scale, "n": self.n, "only_reference": list(self.only_reference),
-                "only_other": list(self.only_other), "SR_diff": self.sr_diff, "p_value": self.p_value,
-                "GC_diff": self.gc_diff, "GC_diff_95": [self.gc_low, self.gc_high]}
-
 
 def mcnemar_exact(only_a: int, only_b: int) -> float:
     """Two-sided exact McNemar p-value from the two discordant counts (1.0 when there are none)."""
@@ -92,15 +87,13 @@ def gc_of_resamples(met: np.ndarray, total: np.ndarray, picks: np.ndarray, avera
     return 100.0 * frac[picks].mean(axis=1)
 
 
-def paired_cell(reference: Sequence[dict[str, Any]], other: Sequence[dict[str, Any]], averaging: Averaging,
-                *, resamples: int = BOOTSTRAP_RESAMPLES, seed: int = BOOTSTRAP_SEED) -> tuple[
-                    int, tuple[str, ...], tuple[str, ...], float, float, float, float, float]:
-    """(n, only_reference, only_other, SR diff, p, GC diff, GC low, GC high) for records paired by position."""
+def paired_cell(group: str, scale: str, reference: Sequence[dict[str, Any]], other: Sequence[dict[str, Any]],
+                averaging: Averaging, *, resamples: int = BOOTSTRAP_RESAMPLES,
+                seed: int = BOOTSTRAP_SEED) -> PairedCell:
+    """One cell's comparison of non-empty records paired by position (``reference[i]`` is ``other[i]``'s episode)."""
     n = len(reference)
-    if n != len(other):
-        raise ValueError("paired records must have the same length")
-    if n == 0:
-        return 0, (), (), 0.0, 1.0, 0.0, 0.0, 0.0
+    if n == 0 or n != len(other):
+        raise ValueError("paired records must be non-empty and of the same length")
     ref_ok = [bool(r["success"]) for r in reference]
     oth_ok = [bool(r["success"]) for r in other]
     only_ref = tuple(r["key"] for r, a, b in zip(reference, ref_ok, oth_ok, strict=True) if a and not b)
@@ -112,8 +105,8 @@ def paired_cell(reference: Sequence[dict[str, Any]], other: Sequence[dict[str, A
                np.array([int(r.get("gc_total") or 0) for r in rs], dtype=float)) for rs in (reference, other)]
     diffs = gc_of_resamples(*arrays[0], picks, averaging) - gc_of_resamples(*arrays[1], picks, averaging)
     low, high = np.percentile(diffs, [2.5, 97.5])
-    return (n, only_ref, only_oth, sr_diff, mcnemar_exact(len(only_ref), len(only_oth)), gc_diff,
-            round(float(low), 2), round(float(high), 2))
+    return PairedCell(group, scale, n, only_ref, only_oth, sr_diff, mcnemar_exact(len(only_ref), len(only_oth)),
+                      gc_diff, round(float(low), 2), round(float(high), 2))
 
 
 def compare_runs(reference: Sequence[dict[str, Any]], other: Sequence[dict[str, Any]], averaging: Averaging,
@@ -127,7 +120,6 @@ def compare_runs(reference: Sequence[dict[str, Any]], other: Sequence[dict[str, 
                            and r["key"] in theirs), key=lambda r: _key_order(str(r["key"])))
             if not ours:
                 continue
-            n, only_ref, only_oth, sr, p, gc, low, high = paired_cell(
-                ours, [theirs[r["key"]] for r in ours], averaging, resamples=resamples, seed=seed)
-            cells.append(PairedCell(group, scale, n, only_ref, only_oth, sr, p, gc, low, high))
+            cells.append(paired_cell(group, scale, ours, [theirs[r["key"]] for r in ours], averaging,
+                                     resamples=resamples, seed=seed))
     return cells

@@ -256,8 +256,7 @@ def _purpose(tokens: list[str]) -> tuple[str, ...] | None:
     return None
 
 
-def _afforded(cues: dict[str, int | None], roles: dict[str, list[Any]],
-              tokens: Sequence[str] = ()) -> Mention | None:
+def _afforded(cues: dict[str, int | None], roles: dict[str, list[Any]], tokens: list[str]) -> Mention | None:
     """ "An object" as the catalog types that allow everything asked of it, food and drinkware first.
 
     An object taken *from* a receptacle is one it holds (:data:`STORAGE`
@@ -277,7 +276,7 @@ def _afforded(cues: dict[str, int | None], roles: dict[str, list[Any]],
             pool &= set(cat.get(rec).receives)
     if cues["sliced"] is not None:
         pool &= {s.name for s in cat if s.sliceable}
-    kind = _purpose(list(tokens))
+    kind = _purpose(tokens)
     if kind is not None and pool & set(kind):
         pool &= set(kind)
     if not pool:
