@@ -60,6 +60,50 @@ def _yaw_index(yaw: float) -> int:
     return int(round(q)) % 4
 
 
+def _edges_through_obstacles(
+    occ: np.ndarray, grid: MapGrid, xs: np.ndarray, zs: np.ndarray, rr: np.ndarray, cc: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Lattice steps whose straight line runs through an obstacle the map has seen.
+
+    ``across_z[i, j]``: the step from point (i, j) to (i + 1, j); ``across_x[i, j]``:
+    from (i, j) to (i, j + 1). A step is cut when some 5 cm cell row (column)
+    between the two points is occupied on *both* sides of the line (the line
+    runs on cell edges, ``rr``/``cc`` are the cells either side of each point):
+    an obstacle lies across it, not just beside it.
+
+    Why: clearance is measured at the lattice points only. Behind a wall whose
+    near face the camera saw, the next point lies inside the unseen wall, as far
+    from the seen face as the point in front (0.1 m, within the margin the
+    planner may cross at a cost), so the planner stepped into the wall, collided,
+    and tried the next point along it: in hard_dev 43 the agent slid along
+    walls for 65 collisions. The agent's centre cannot pass through a seen
+    obstacle whatever the points' clearance.
+    """
+    res = grid.resolution
+    nz, nx = len(zs), len(xs)
+    across_z = np.zeros((max(nz - 1, 0), nx), dtype=bool)
+    across_x = np.zeros((nz, max(nx - 1, 0)), dtype=bool)
+    if not occ.any() or nz < 2 or nx < 2:
+        return across_z, across_x
+    # cells either side of each lattice column line (x = xs[j]) / row line (z = zs[i]), clipped to the grid
+    c_lo, c_hi = np.clip(cc[0], 0, grid.cols - 1), np.clip(cc[1], 0, grid.cols - 1)
+    r_lo, r_hi = np.clip(rr[0], 0, grid.rows - 1), np.clip(rr[1], 0, grid.rows - 1)
+    c_ok = (cc[0] >= 0) & (cc[1] < grid.cols)
+    r_ok = (rr[0] >= 0) & (rr[1] < grid.rows)
+    both_cols = occ[:, c_lo] & occ[:, c_hi] & c_ok[None, :]  # (grid rows, nx)
+    both_rows = occ[r_lo, :] & occ[r_hi, :] & r_ok[:, None]  # (nz, grid cols)
+    # the cell rows strictly between zs[i] and zs[i + 1] (the cells from the one holding zs[i] on)
+    lo_r = np.clip(np.floor((zs - grid.z0) / res + 1e-6).astype(np.int64), 0, grid.rows)
+    hi_r = np.clip(np.ceil((zs - grid.z0) / res - 1e-6).astype(np.int64), 0, grid.rows)
+    lo_c = np.clip(np.floor((xs - grid.x0) / res + 1e-6).astype(np.int64), 0, grid.cols)
+    hi_c = np.clip(np.ceil((xs - grid.x0) / res - 1e-6).astype(np.int64), 0, grid.cols)
+    cum_r = np.concatenate([np.zeros((1, nx), np.int64), np.cumsum(both_cols, axis=0)])  # (rows + 1, nx)
+    cum_c = np.concatenate([np.zeros((nz, 1), np.int64), np.cumsum(both_rows, axis=1)], axis=1)
+    across_z = (cum_r[hi_r[1:]] - cum_r[lo_r[:-1]]) > 0
+    across_x = (cum_c[:, hi_c[1:]] - cum_c[:, lo_c[:-1]]) > 0
+    return across_z, across_x
+
+
 @dataclass
 class NavGrid:
     """The 0.25 m lattice of world points inside a map, with what the map says about each.
@@ -194,6 +238,11 @@ class NavGrid:
         edge_ok[:, -1, 1] = False
         edge_ok[0, :, 2] = False
         edge_ok[:, 0, 3] = False
+        across_z, across_x = _edges_through_obstacles(occ, grid, xs, zs, rr, cc)
+        edge_ok[:-1, :, 0] &= ~across_z
+        edge_ok[1:, :, 2] &= ~across_z
+        edge_ok[:, :-1, 1] &= ~across_x
+        edge_ok[:, 1:, 3] &= ~across_x
         return cls(
             grid,
             i0,

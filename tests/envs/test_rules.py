@@ -387,6 +387,27 @@ def test_open_doorways_are_frames_you_can_see_through(kitchen) -> None:
     assert blocks_walking(replace(door, is_open=False))
 
 
+def test_a_jamb_on_reachable_floor_is_not_drawn(kitchen) -> None:
+    """A rebuilt house's door box and reachable grid disagree: a jamb where the agent may walk would
+    be an obstacle only the camera sees, so it is left out (the lintel stays)."""
+    from dataclasses import replace
+
+    from eif_agent.envs.house.geometry import build_scene_arrays, object_boxes
+    from eif_agent.envs.house.scene import SceneObject
+    from eif_agent.envs.house.world import World
+
+    door = SceneObject("Doorway|test", "Doorway", 2.5, 0.0, 0.0, 1.0, 2.1, 0.1, is_open=True)
+    house = replace(kitchen, objects=[*kitchen.objects, door], reachable=[*kitchen.reachable, (2.0, 0.15)])
+    world = World(house)
+    floor = np.asarray(house.reachable, dtype=float)
+    boxes = object_boxes(world, world.objects["Doorway|test"], floor)
+    assert len(boxes) == 2  # the east jamb and the lintel
+    assert boxes[0][0] == pytest.approx(2.94) and boxes[-1][1] > 1.9
+    assert len(object_boxes(world, world.objects["Doorway|test"])) == 3  # no floor given: the whole frame
+    drawn = build_scene_arrays(world).boxes.tolist()
+    assert not any(b[0] == pytest.approx(2.0) and b[3] == pytest.approx(2.06) for b in drawn)
+
+
 def test_old_observations_keep_describing_their_moment(env: HouseEnv) -> None:
     ids = ids_by_type(env)
     goto(env, ids["Apple"])

@@ -22,6 +22,7 @@ from eif_agent.errors import InvalidArgumentError
 from eif_agent.mapping.grid import MapGrid
 from eif_agent.mapping.navigation import (
     STEP,
+    TIGHT_PENALTY,
     NavGrid,
     Navigator,
     astar,
@@ -280,6 +281,39 @@ def test_tight_points_are_crossed_only_when_allowed() -> None:
     assert astar(ng, (2.0, 1.0), (2.0, 3.0)) == []
     path = astar(ng, (2.0, 1.0), (2.0, 3.0), tight_penalty=3.0)
     assert path and path[-1] == (2.0, 3.0) and ng.tight[ng.index(2.0, 2.0)]
+
+
+def test_a_step_through_a_seen_wall_face_is_cut_even_when_both_points_have_clearance() -> None:
+    """Behind a wall's seen face the next point is as far from it as the point in front: only the
+    step's line tells them apart (hard_dev 43 slid along such walls for 65 collisions)."""
+    grid, occ, exp = room_map()
+    r, _ = grid.to_cell(0.0, 1.86)
+    occ[r, :] = True  # a one-cell face at z = 1.85-1.90 across the room
+    exp[:r, :] = False  # what lies behind it was never seen
+    ng = NavGrid.from_map(occ, exp, grid, agent_radius=0.15, inflation=0.05)
+    for x in (1.0, 2.0, 3.0):
+        ia, ib = ng.index(x, 2.0), ng.index(x, 1.75)
+        assert ng.walkable(TIGHT_PENALTY)[ia] and ng.walkable(TIGHT_PENALTY)[ib]  # both points: tight
+        assert not ng.edge_ok[ia[0], ia[1], 2] and not ng.edge_ok[ib[0], ib[1], 0]  # the step: cut
+        assert ng.edge_ok[ia[0], ia[1], 1] and ng.edge_ok[ia[0], ia[1], 0]  # along it and away: fine
+    assert astar(ng, (2.0, 2.5), (2.0, 1.5), tight_penalty=TIGHT_PENALTY) == []
+    # a gap in the face: the step through the gap stays open, and the path takes it
+    _, ca = grid.to_cell(2.9, 0.0)
+    _, cb = grid.to_cell(3.1, 0.0)
+    occ[r, ca:cb] = False
+    ng = NavGrid.from_map(occ, exp, grid, agent_radius=0.15, inflation=0.05)
+    path = astar(ng, (2.0, 2.5), (2.0, 1.5), tight_penalty=TIGHT_PENALTY)
+    assert ((3.0, 2.0), (3.0, 1.75)) in set(itertools.pairwise(path))
+    # an obstacle beside the line (one side only) does not cut it
+    occ2 = np.zeros_like(occ)
+    r2, c2 = grid.to_cell(2.01, 2.6)  # the cell just east of the line x = 2.0
+    occ2[r2, c2] = True
+    ng2 = NavGrid.from_map(occ2, np.ones_like(exp), grid, agent_radius=0.05, inflation=0.0)
+    i, j = ng2.index(2.0, 2.5)
+    assert ng2.edge_ok[i, j, 0]
+    occ2[r2, c2 - 1] = True  # and the cell west of it: now it lies across
+    ng2 = NavGrid.from_map(occ2, np.ones_like(exp), grid, agent_radius=0.05, inflation=0.0)
+    assert not ng2.edge_ok[i, j, 0] and not ng2.edge_ok[i + 1, j, 2]
 
 
 def test_frontier_at_the_end_of_a_narrow_passage_is_reachable() -> None:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from eif_agent.envs.house.navgrid import AGENT_RADIUS
 from eif_agent.envs.house.render import PATTERN_FLOOR, PATTERN_NONE, SceneArrays
 from eif_agent.envs.house.scene import WALL_HEIGHT, SceneObject
 from eif_agent.envs.house.world import World
@@ -26,6 +27,7 @@ FLOOR_COLORS = {
 }
 DEFAULT_FLOOR = (186, 164, 134)
 SHELL = 0.04  # wall thickness of drawn shells, metres
+JAMB = 0.06  # thickness of an open doorway's jambs along its width, metres
 
 Box = tuple[float, float, float, float, float, float]
 
@@ -70,21 +72,43 @@ def _shell_boxes(obj: SceneObject, open_front: bool) -> list[Box]:
     return boxes
 
 
-def _frame_boxes(obj: SceneObject) -> list[Box]:
-    """An open doorway: two jambs and a lintel, so the passage through it stays clear."""
+def _on_floor(box: Box, floor: np.ndarray, radius: float) -> bool:
+    """Whether ``box`` overlaps the agent disc around any reachable point (x, z rows of ``floor``)."""
+    x0, _, z0, x1, _, z1 = box
+    dx = np.maximum(np.maximum(x0 - floor[:, 0], 0.0), floor[:, 0] - x1)
+    dz = np.maximum(np.maximum(z0 - floor[:, 1], 0.0), floor[:, 1] - z1)
+    return bool((dx * dx + dz * dz < radius * radius - 1e-9).any())
+
+
+def _frame_boxes(obj: SceneObject, floor: np.ndarray | None = None, radius: float = AGENT_RADIUS) -> list[Box]:
+    """An open doorway: two jambs and a lintel, so the passage through it stays clear.
+
+    A jamb that would stand on reachable floor (within ``radius`` of a point of
+    ``floor``) is left out. Why: a rebuilt benchmark house takes its walls
+    from the reachable grid and its door box from the object list, and the two
+    disagree (before this rule, 142 of the 191 open doorways of the development
+    files had a jamb within 0.15 m of a reachable point). The simulator lets the
+    agent walk there, so a jamb drawn there is an obstacle only the camera
+    sees: the map blocks the passage that the agent could take.
+    """
     x0, z0, x1, z1 = obj.footprint()
     y0, y1 = obj.y, obj.top
-    t = 0.06
+    t = JAMB
     lintel = max(y1 - 0.12, y0)
     if obj.size_x >= obj.size_z:
-        return [(x0, y0, z0, x0 + t, y1, z1), (x1 - t, y0, z0, x1, y1, z1), (x0, lintel, z0, x1, y1, z1)]
-    return [(x0, y0, z0, x1, y1, z0 + t), (x0, y0, z1 - t, x1, y1, z1), (x0, lintel, z0, x1, y1, z1)]
+        jambs = [(x0, y0, z0, x0 + t, y1, z1), (x1 - t, y0, z0, x1, y1, z1)]
+    else:
+        jambs = [(x0, y0, z0, x1, y1, z0 + t), (x0, y0, z1 - t, x1, y1, z1)]
+    if floor is not None and len(floor):
+        jambs = [b for b in jambs if not _on_floor(b, floor, radius)]
+    return [*jambs, (x0, lintel, z0, x1, y1, z1)]
 
 
-def object_boxes(world: World, obj: SceneObject) -> list[Box]:
+def object_boxes(world: World, obj: SceneObject, floor: np.ndarray | None = None) -> list[Box]:
+    """The boxes drawn for ``obj``; ``floor``: the house's reachable points, for doorway jambs."""
     spec = world.spec(obj)
     if spec.kind == "structure" and spec.openable and obj.is_open:
-        return _frame_boxes(obj)
+        return _frame_boxes(obj, floor)
     if spec.contain == "in" and spec.openable and obj.is_open:
         return _shell_boxes(obj, open_front=True)
     if spec.contain == "in" and not spec.openable and spec.kind != "part" and world.children(obj.object_id):
@@ -118,12 +142,13 @@ def build_scene_arrays(world: World) -> SceneArrays:
     add((bx0 - margin, WALL_HEIGHT, bz0 - margin, bx1 + margin, WALL_HEIGHT + 0.05, bz1 + margin), 0, CEILING_COLOR)
     for w in house.walls:
         add((w.x0, w.y0, w.z0, w.x1, w.y1, w.z1), 0, WALL_COLOR)
+    floor = np.asarray(house.reachable, dtype=float).reshape(-1, 2)
     for obj in world.objects.values():
         if world.is_hidden(obj):
             continue
         iid = world.instance_ids[obj.object_id]
         color = object_color(world, obj)
-        for box in object_boxes(world, obj):
+        for box in object_boxes(world, obj, floor):
             add(box, iid, color)
     return SceneArrays(
         boxes=np.asarray(boxes, np.float32).reshape(-1, 6),
