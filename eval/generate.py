@@ -465,8 +465,9 @@ SAMPLERS: dict[str, tuple[Sampler, ...]] = {
                                                           "Could you warm up something to eat and serve it {in} the {p}?")),
         _abstract_food("pick_cool_then_place_in_recep", ("I want something cold to eat at the {p}.",
                                                           "It's hot today; serve me something chilled {in} the {p}.")),
-        _abstract_food("pick_slice_heat_then_place_in_recep", ("Please make me something simple to eat at the {p}.",
-                                                                "Make me a quick warm breakfast at the {p}."), sliced=True),
+        _abstract_food("pick_slice_heat_then_place_in_recep", ("Please cut up something to eat, warm it, and serve it at the {p}.",
+                                                                "Make me a quick warm breakfast of sliced food at the {p}."),
+                      sliced=True),  # the goal checks slicing and heating: the request must ask for both
         _abstract_food("pick_clean_and_cool_obj", ("Wash something fresh and keep it cold for later.",)),
         _abstract_wash_dish, _abstract_tidy, _abstract_read, _abstract_from_storage,
     ),

@@ -366,6 +366,8 @@ def _expand(text: str, key: str, score: float, cues: dict[str, int | None],
             update["sliced"] = True
         if roles["dest"]:
             update["parent_candidates"], update["parent_target"] = list(roles["dest"][-1].classes), None
+        if g.object_candidates and _taken_from(roles):  # "a snack from the fridge": what it holds
+            update["object_from"] = _taken_from(roles)
         g = Goal.model_validate({**g.model_dump(), **update})
         out.append(g.model_copy(update={"task_type": classify(g)}))
     return out

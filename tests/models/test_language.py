@@ -206,3 +206,7 @@ def test_a_kind_of_thing_from_a_closed_receptacle_is_taken_out_of_it(embedder) -
     # a named class is the object itself, and an open surface is no container to look into
     assert parse("Retrieve the tomato from the fridge and set it on the table.", embedder).object_from == []
     assert parse("Take a fruit off the counter and put it in the bowl.", embedder).object_from == []
+    # a common-sense expansion ("a snack") keeps the source on each subgoal
+    snack = parse("Get me a snack from the fridge and put it on the table.", embedder)
+    assert snack.subgoals and all(sg.object_from == ["Fridge"] for sg in snack.subgoals)
+    assert all(sg.object_from == [] for sg in parse("Get me a snack.", embedder).subgoals)
