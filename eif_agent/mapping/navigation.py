@@ -75,8 +75,8 @@ def _edges_through_obstacles(
     near face the camera saw, the next point lies inside the unseen wall, as far
     from the seen face as the point in front (0.1 m, within the margin the
     planner may cross at a cost), so the planner stepped into the wall, collided,
-    and tried the next point along it: in hard_dev 43 the agent slid along
-    walls for 65 collisions. The agent's centre cannot pass through a seen
+    and tried the next point along it: in hard_dev 43, 65 of 71 collisions were
+    against walls, most of them such slides (7 with this test). The agent's centre cannot pass through a seen
     obstacle whatever the points' clearance.
     """
     res = grid.resolution

@@ -285,7 +285,7 @@ def test_tight_points_are_crossed_only_when_allowed() -> None:
 
 def test_a_step_through_a_seen_wall_face_is_cut_even_when_both_points_have_clearance() -> None:
     """Behind a wall's seen face the next point is as far from it as the point in front: only the
-    step's line tells them apart (hard_dev 43 slid along such walls for 65 collisions)."""
+    step's line tells them apart (hard_dev 43 slid along such walls, colliding again and again)."""
     grid, occ, exp = room_map()
     r, _ = grid.to_cell(0.0, 1.86)
     occ[r, :] = True  # a one-cell face at z = 1.85-1.90 across the room
