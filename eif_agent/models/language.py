@@ -358,6 +358,7 @@ def _expand(text: str, key: str, score: float, cues: dict[str, int | None],
             roles: dict[str, list[Any]]) -> list[Goal]:
     """An entry's subgoals with the clause's own cues (cold, sliced, …) and destination laid on."""
     extra: list[Treatment] = [t for t in ("heat", "cool", "clean") if cues[t] is not None]  # type: ignore[misc]
+    source = _taken_from(roles)
     out = []
     for spec in COMMONSENSE[key].subgoals:
         g = Goal(instruction=text, source="commonsense", commonsense_key=key, score=score, **spec)
@@ -366,8 +367,8 @@ def _expand(text: str, key: str, score: float, cues: dict[str, int | None],
             update["sliced"] = True
         if roles["dest"]:
             update["parent_candidates"], update["parent_target"] = list(roles["dest"][-1].classes), None
-        if g.object_candidates and _taken_from(roles):  # "a snack from the fridge": what it holds
-            update["object_from"] = _taken_from(roles)
+        if g.object_candidates and source:  # "a snack from the fridge": what it holds
+            update["object_from"] = source
         g = Goal.model_validate({**g.model_dump(), **update})
         out.append(g.model_copy(update={"task_type": classify(g)}))
     return out

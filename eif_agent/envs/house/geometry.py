@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from eif_agent.envs.house.navgrid import AGENT_RADIUS
+from eif_agent.envs.house.navgrid import AGENT_RADIUS, crosses_agent_discs
 from eif_agent.envs.house.render import PATTERN_FLOOR, PATTERN_NONE, SceneArrays
 from eif_agent.envs.house.scene import WALL_HEIGHT, SceneObject
 from eif_agent.envs.house.world import World
@@ -72,14 +72,6 @@ def _shell_boxes(obj: SceneObject, open_front: bool) -> list[Box]:
     return boxes
 
 
-def _on_floor(box: Box, floor: np.ndarray, radius: float) -> bool:
-    """Whether ``box`` overlaps the agent disc around any reachable point (x, z rows of ``floor``)."""
-    x0, _, z0, x1, _, z1 = box
-    dx = np.maximum(np.maximum(x0 - floor[:, 0], 0.0), floor[:, 0] - x1)
-    dz = np.maximum(np.maximum(z0 - floor[:, 1], 0.0), floor[:, 1] - z1)
-    return bool((dx * dx + dz * dz < radius * radius - 1e-9).any())
-
-
 def _frame_boxes(obj: SceneObject, floor: np.ndarray | None = None, radius: float = AGENT_RADIUS) -> list[Box]:
     """An open doorway: two jambs and a lintel, so the passage through it stays clear.
 
@@ -100,7 +92,7 @@ def _frame_boxes(obj: SceneObject, floor: np.ndarray | None = None, radius: floa
     else:
         jambs = [(x0, y0, z0, x1, y1, z0 + t), (x0, y0, z1 - t, x1, y1, z1)]
     if floor is not None and len(floor):
-        jambs = [b for b in jambs if not _on_floor(b, floor, radius)]
+        jambs = [b for b in jambs if not crosses_agent_discs((b[0], b[2], b[3], b[5]), floor, radius)]
     return [*jambs, (x0, lintel, z0, x1, y1, z1)]
 
 

@@ -21,6 +21,18 @@ BLOCKING_MAX_BOTTOM = 1.7  # objects whose bottom is above this do not block wal
 PASSABLE_WHEN_OPEN = frozenset({"Doorway"})  # an open doorway is a frame around a passage
 
 
+def crosses_agent_discs(box: tuple[float, float, float, float], points: np.ndarray,
+                        radius: float = AGENT_RADIUS) -> bool:
+    """Whether the (x0, z0, x1, z1) ``box`` overlaps the agent disc around any of ``points`` ((n, 2) x, z).
+
+    A doorway the agent walks through, or a jamb that would stand where it walks.
+    """
+    x0, z0, x1, z1 = box
+    dx = np.maximum(np.maximum(x0 - points[:, 0], 0.0), points[:, 0] - x1)
+    dz = np.maximum(np.maximum(z0 - points[:, 1], 0.0), points[:, 1] - z1)
+    return bool((dx * dx + dz * dz < radius * radius - 1e-9).any())
+
+
 def snap(v: float) -> float:
     """Round a coordinate to the 0.25 m grid (and to 2 decimals, as THOR prints)."""
     return round(round(v / GRID_SIZE) * GRID_SIZE, 2)

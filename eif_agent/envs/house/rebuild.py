@@ -21,7 +21,7 @@ from scipy import ndimage
 
 from eif_agent.envs.base import Pose
 from eif_agent.envs.house.catalog import Catalog, ObjectSpec, default_catalog
-from eif_agent.envs.house.navgrid import AGENT_RADIUS
+from eif_agent.envs.house.navgrid import AGENT_RADIUS, crosses_agent_discs
 from eif_agent.envs.house.scene import (
     GRID_SIZE,
     WALL_HEIGHT,
@@ -185,14 +185,6 @@ def nearest_clear_cell(x: float, z: float, points: np.ndarray, reach: float = 0.
         return None
     k = int(np.argmin(((cx0[cols] + cx1[cols]) / 2 - x) ** 2 + ((cz0[rows] + cz1[rows]) / 2 - z) ** 2))
     return (float(cx0[cols[k]]), float(cz0[rows[k]]), float(cx1[cols[k]]), float(cz1[rows[k]]))
-
-
-def crosses_agent_discs(box: Box, points: np.ndarray, radius: float = AGENT_RADIUS) -> bool:
-    """Whether ``box`` overlaps the agent disc around any point (a doorway the agent uses)."""
-    x0, z0, x1, z1 = box
-    dx = np.maximum(np.maximum(x0 - points[:, 0], 0.0), points[:, 0] - x1)
-    dz = np.maximum(np.maximum(z0 - points[:, 1], 0.0), points[:, 1] - z1)
-    return bool((dx * dx + dz * dz < radius * radius - _EPS).any())
 
 
 def wall_mask(raster: Raster, free: np.ndarray, furniture: np.ndarray, gap: float = GAP) -> np.ndarray:
