@@ -42,7 +42,7 @@ def failure_cause(outcome: RunOutcome, goal: Any, seen_classes: set[str],
         return "model output unusable"
     if any(role and not any(c.lower() in seen_classes for c in role) for role in goal_roles):
         return "object never found"
-    kinds = outcome.failure_kinds
+    kinds = outcome.failure_kinds  # a failed walk to a frontier is "explore:unreachable": not the target's
     if any(k in ("unreachable", "no_pose") for k in kinds[-3:]):
         return "found but not reachable"
     if any(k in ("action_failed", "not_in_view") for k in kinds[-3:]):

@@ -441,7 +441,7 @@ class _Replayer:
                 f"frontier {frontier_id} (choice {n}) is not among the replayed frontiers; placed at the walk's end")
         self.replay.chosen.append(c)
         if frontier_id in found:  # navigate_to_frontier counts the attempt only for a frontier it knows
-            s.frontier_attempts[frontier_id] = s.frontier_attempts.get(frontier_id, 0) + 1
+            s.count_frontier_walk(found[frontier_id])
 
     def _node(self, rec: Mapping[str, Any]) -> None:
         """A graph node record (graphs/builder.py ``_trace``): plan step, decision, targets.

@@ -54,7 +54,7 @@ class RunOutcome:
     state: dict[str, Any]
     counters: dict[str, Any]
     seconds: float
-    failure_kinds: list[str] = field(default_factory=list)
+    failure_kinds: list[str] = field(default_factory=list)  # each failed act's kind (see failure_kind)
     model_error: str | None = None
 
 
@@ -123,6 +123,17 @@ def prepare_agent(
     return graph, ctx
 
 
+def failure_kind(action: dict[str, Any] | None, result: dict[str, Any]) -> str:
+    """A failed result's kind, with ``explore:`` before it when the action was a walk to explore.
+
+    Why: a frontier the walk cannot reach and an object the walk cannot reach
+    both fail as "unreachable", but only the second means the target was
+    found and could not be got at; the failure taxonomy must tell them apart.
+    """
+    kind = str(result.get("kind"))
+    return f"explore:{kind}" if (action or {}).get("kind") == "explore" else kind
+
+
 def stream_agent(
     graph: Any,
     ctx: AgentContext,
@@ -152,7 +163,7 @@ def stream_agent(
                 state.update(update)
                 result = update.get("last_result") if node == "act" else None
                 if result and not result.get("ok"):
-                    kinds.append(str(result.get("kind")))
+                    kinds.append(failure_kind(state.get("last_action"), result))
                 if on_update is not None:
                     on_update(node, update, state)
     except EifError as exc:  # model output unusable, model server down: the run ends, recorded

@@ -69,6 +69,11 @@ TRACE_FORMAT = "eif-trace/1"
 REPLAN_EVERY = 4
 #: A frontier walked to this many times and still there is out of reach of our eyes.
 MAX_FRONTIER_ATTEMPTS = 2
+#: Walks to frontiers centred within this many metres count as walks to the same frontier. Why: a
+#: frontier below the paper's size threshold exists only in the fallback pass, so the tracker loses it
+#: whenever the main pass finds others, and it comes back under a fresh id; counted by id alone, one
+#: border no look-around clears (short_dev 101) drew four walks of 20 to 100 steps.
+SAME_FRONTIER_M = 0.5
 #: Shares of the paper's frontier threshold tried in turn when no frontier passes it. The first is
 #: the explorer's; the second admits a doorway seen from across a room (about 0.3 m of border and
 #: more), which in a large house is often the only way on: without it the agent calls a house
@@ -405,6 +410,8 @@ class AgentSession:
     openings: dict[str, float] = field(default_factory=dict)  # opened objectId -> yaw of its open face
     openings_seen: set[str] = field(default_factory=set)  # openings confirmed by seeing the contents
     frontier_attempts: dict[int, int] = field(default_factory=dict)
+    frontier_walks: list[tuple[float, float]] = field(default_factory=list)  # centroids walked to, in order
+    blind_spots: dict[str, list[Point]] = field(default_factory=dict)  # objectId -> poses it did not show from
     open_now: set[str] = field(default_factory=set)  # objectIds this agent opened and has not closed
     toggled_on: set[str] = field(default_factory=set)  # objectIds this agent switched on and not off
     last_frontiers: list[Frontier] = field(default_factory=list)
@@ -633,14 +640,15 @@ class AgentSession:
         Ids are the tracker's (stable across steps); ``label`` is the letter
         by distance; ``distance_m`` is the A* path length on the map. Left out:
         frontiers no path reaches, the one the agent stands on (looking did
-        not clear it) and those walked to twice already. When none passes the
+        not clear it) and those walked to twice already (by id or by place,
+        :data:`SAME_FRONTIER_M`). When none passes the
         paper's size threshold, smaller ones are tried (:data:`FALLBACK_FRACTIONS`).
         """
         m = self.map
         # Asked twice without a map update in between (a controller looks, then the
         # tool walks), the answer must be the same list with the same ids: tracking
         # again would hand the fallback frontiers fresh ids on every call.
-        key = (m.visits, self.pose, tuple(sorted(self.frontier_attempts.items())))
+        key = (m.visits, self.pose, tuple(sorted(self.frontier_attempts.items())), len(self.frontier_walks))
         cached = getattr(self, "_frontier_cache", None)
         if cached is not None and cached[0] == key:
             return list(cached[1])
@@ -655,7 +663,7 @@ class AgentSession:
                 tracked = self.tracker.update(m.explored, m.occupancy, m.grid)
             out = []
             for f in tracked:
-                if self.frontier_attempts.get(f.id, 0) >= MAX_FRONTIER_ATTEMPTS:
+                if self.frontier_walks_to(f) >= MAX_FRONTIER_ATTEMPTS:
                     continue
                 steps = cheapest_cost(navgrid, cost, frontier_goal_points(m.grid, navgrid, f, self.navigator.tight_penalty))
                 if steps is None or steps < 1:
@@ -671,6 +679,17 @@ class AgentSession:
         self._frontier_cache = (key, list(out))
         return out
 
+    def count_frontier_walk(self, f: Frontier) -> None:
+        """Remember a walk to ``f`` (by id and by place), before it starts: a failed walk counts too."""
+        self.frontier_attempts[f.id] = self.frontier_attempts.get(f.id, 0) + 1
+        self.frontier_walks.append((float(f.centroid_xz[0]), float(f.centroid_xz[1])))
+
+    def frontier_walks_to(self, f: Frontier) -> int:
+        """Walks so far to this frontier: under its id, or to any frontier centred within :data:`SAME_FRONTIER_M`."""
+        x, z = f.centroid_xz
+        near = sum(1 for wx, wz in self.frontier_walks if (wx - x) ** 2 + (wz - z) ** 2 <= SAME_FRONTIER_M ** 2)
+        return max(self.frontier_attempts.get(f.id, 0), near)
+
     def navigate_to_frontier(self, frontier_id: int, look_around: bool = True) -> NavResult:
         """Walk to a frontier (by its stable id) with re-planning, then look around there."""
         frontiers = {f.id: f for f in self.frontiers()}
@@ -680,7 +699,7 @@ class AgentSession:
                                kind="bad_argument",
                                hint="call list_frontiers for the current ids; ids of explored frontiers retire")
         f = frontiers[frontier_id]
-        self.frontier_attempts[f.id] = self.frontier_attempts.get(f.id, 0) + 1
+        self.count_frontier_walk(f)
         goals = frontier_goal_points(self.map.grid, self.navgrid(), f, self.navigator.tight_penalty)
         res, ok, why = self._walk_and_look(goals, look_around, f"frontier {f.id}")
         if not ok:
@@ -728,20 +747,25 @@ class AgentSession:
         Known floor first (a pose that must really be reachable); then through
         unseen floor, as a last resort before "explore more"; and only when
         neither shows a fifth of the target, the same two for a sliver of it
-        at the edge of reach (:data:`POSE_TIERS`).
+        at the edge of reach (:data:`POSE_TIERS`). Points the object already
+        failed to show from (:attr:`blind_spots`) are tried last: something
+        the map does not hold hid it there, and will again.
         """
         _, support = infer_support(obj, self.map.known_objects(), self.openings, self.catalog)
         intr = self.obs.intrinsics
         modes: tuple[Literal["optimistic", "pessimistic"], ...] = ("pessimistic", "optimistic")
-        for visible, margin in POSE_TIERS:
-            for unknown in modes:
-                plan = plan_interaction(
-                    obj.footprint, obj.y_range, self.navgrid(unknown), self.map.occupancy, self.map.grid,
-                    self.pose, reach=self.reach, camera_height=intr.camera_height, hfov=intr.hfov_deg,
-                    obstacle_height=self.map.height, support=support, min_visible=visible, margin=margin,
-                )
-                if plan is not None:
-                    return plan.pose, unknown
+        blind = self.blind_spots.get(obj.object_id, [])
+        for avoid in ((blind, []) if blind else ([],)):
+            for visible, margin in POSE_TIERS:
+                for unknown in modes:
+                    plan = plan_interaction(
+                        obj.footprint, obj.y_range, self.navgrid(unknown), self.map.occupancy, self.map.grid,
+                        self.pose, reach=self.reach, camera_height=intr.camera_height, hfov=intr.hfov_deg,
+                        obstacle_height=self.map.height, support=support, min_visible=visible, margin=margin,
+                        avoid=avoid,
+                    )
+                    if plan is not None:
+                        return plan.pose, unknown
         return None
 
     def navigate_to_object(self, key: str) -> NavResult:
@@ -773,6 +797,7 @@ class AgentSession:
                 return self._nav_result(start, True, "arrived", handle, obj.object_id)
             if ok:
                 why = "arrived but it is not in view"
+                self.blind_spots.setdefault(obj.object_id, []).append((self.pose.x, self.pose.z))
         res = self._nav_result(start, False, why, handle, obj.object_id)
         hint = {
             "no interaction pose": "no spot on the seen floor shows it within reach: look_around, explore "

@@ -298,6 +298,7 @@ def interaction_pose(
     tight_penalty: float | None = TIGHT_PENALTY,
     opening_inset: float = 0.05,
     floor_height: float = 0.02,
+    avoid: Sequence[Point] = (),
 ) -> InteractionPose | None:
     """The best lattice pose from which the target will be in the frame and in reach, or None.
 
@@ -311,7 +312,10 @@ def interaction_pose(
     ``tight_penalty`` set, the walk may cross :attr:`NavGrid.tight` points
     and a tight point may be the pose, at a cost of 1 in the score: a side
     table wedged beside a bed is often reachable only from inside the
-    safety margin.
+    safety margin. ``avoid`` lists lattice points already tried from which
+    the target did not show (something the map cannot see hid it: a bat just
+    put in a floor-level sink hides its faucet from the front); they are left
+    out of the candidates.
     """
     x0, z0, x1, z1 = (float(v) for v in target_footprint)
     y0, y1 = (float(v) for v in target_y_range)
@@ -341,6 +345,8 @@ def interaction_pose(
         return None
     dist = _footprint_distance(fp, pts[:, 0], pts[:, 1])
     keep = (dist >= min_distance) & (dist <= far)
+    for ax, az in avoid:
+        keep &= (np.abs(pts[:, 0] - ax) > 1e-3) | (np.abs(pts[:, 1] - az) > 1e-3)
     pts, dist = pts[keep], dist[keep]
     if len(pts) == 0:
         return None

@@ -37,9 +37,20 @@ def test_failure_causes_in_order() -> None:
     assert failure_cause(outcome(), Goal(False), {"tomato"}, roles) == "object never found"
     seen = {"tomato", "diningtable"}
     assert failure_cause(outcome(kinds=("unreachable",)), Goal(False), seen, roles) == "found but not reachable"
+    # a frontier out of reach is not the target out of reach
+    assert failure_cause(outcome(kinds=("explore:unreachable",)), Goal(False), seen, roles) == "wrong plan"
     assert failure_cause(outcome(kinds=("action_failed",)), Goal(False), seen, roles) == "interaction failed"
     assert failure_cause(outcome("failed: action limit"), Goal(False), seen, roles) == "step or failure limit"
     assert failure_cause(outcome(), Goal(False), seen, roles) == "wrong plan"
+
+
+def test_a_failed_walk_to_a_frontier_is_tagged_apart_from_one_to_an_object() -> None:
+    from eif_agent.graphs.assemble import failure_kind
+
+    failed = {"ok": False, "kind": "unreachable"}
+    assert failure_kind({"kind": "explore", "frontier_id": 3}, failed) == "explore:unreachable"
+    assert failure_kind({"kind": "navigate", "target": "Apple_1"}, failed) == "unreachable"
+    assert failure_kind(None, {"ok": False, "kind": "budget"}) == "budget"
 
 
 def test_goal_roles_split_comma_lists_and_alias_sinks() -> None:

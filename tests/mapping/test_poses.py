@@ -123,6 +123,20 @@ def test_pose_for_an_apple_on_a_table_is_in_reach_in_view_and_not_too_close() ->
     assert flat is not None and guess is not None
 
 
+def test_points_the_target_did_not_show_from_are_left_out() -> None:
+    s = room()
+    s.box((2.3, 2.6, 3.7, 3.4), 0.76)
+    apple, ys = (2.95, 2.95, 3.05, 3.05), (0.76, 0.86)
+    ng = s.navgrid()
+    first = interaction_pose(apple, ys, ng, s.occ, s.grid, obstacle_height=s.height, start_xz=(1.0, 1.0))
+    assert first is not None
+    tried = [(first.x, first.z)]
+    second = interaction_pose(apple, ys, ng, s.occ, s.grid, obstacle_height=s.height, start_xz=(1.0, 1.0),
+                              avoid=tried)
+    assert second is not None and (second.x, second.z) != tried[0]
+    assert 0.3 <= second.distance <= 1.4  # still a pose in reach
+
+
 def test_a_big_object_is_seen_by_its_near_part() -> None:
     s = room()
     counter = (0.0, 0.0, 6.0, 0.6)  # 6 m along the south wall

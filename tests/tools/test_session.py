@@ -91,6 +91,33 @@ def test_navigate_to_frontier_walks_and_looks_around() -> None:
     assert e.value.kind == "bad_argument" and "list_frontiers" in e.value.hint
 
 
+def test_a_frontier_walked_to_twice_is_dropped_even_under_a_fresh_id() -> None:
+    # A small frontier lives only in the fallback pass and returns under a new id; walks count by place too.
+    from dataclasses import replace
+
+    s, _ = make_session(0)
+    s.look_around()
+    f = s.frontiers()[0]
+    far = replace(f, id=f.id + 1000, centroid_xz=(f.centroid_xz[0] + 3.0, f.centroid_xz[1]))
+    s.count_frontier_walk(far)  # a walk elsewhere does not count against f
+    s.count_frontier_walk(replace(f, id=f.id + 2000, centroid_xz=(f.centroid_xz[0] + 0.3, f.centroid_xz[1])))
+    assert s.frontier_walks_to(f) == 1 and f.id in [g.id for g in s.frontiers()]
+    s.count_frontier_walk(replace(f, id=f.id + 3000))
+    assert s.frontier_walks_to(f) == 2 and f.id not in [g.id for g in s.frontiers()]
+
+
+def test_a_pose_the_object_did_not_show_from_is_tried_last() -> None:
+    s, _ = make_session()
+    s.look_around()
+    sofa = s.map.find("Sofa")[0]
+    found = s.interaction_pose(sofa)
+    assert found is not None
+    first = (found[0].x, found[0].z)
+    s.blind_spots[sofa.object_id] = [first]
+    again = s.interaction_pose(sofa)
+    assert again is not None and (again[0].x, again[0].z) != first
+
+
 def test_navigate_to_object_ends_facing_it_in_reach() -> None:
     s, _ = make_session()
     s.look_around()
