@@ -274,6 +274,13 @@ def _disc_clear(box: tuple[float, float, float, float] | list[float], pts: np.nd
     return bool(_min_dist(np.asarray([box], dtype=float), pts).min() >= AGENT_RADIUS - 1e-6)
 
 
+def _overlapping_full_walls(house: House, box: tuple[float, float, float, float] | list[float]) -> list[Any]:
+    """Full-height wall boxes that overlap ``box`` by more than a hair."""
+    x0, z0, x1, z1 = box
+    return [w for w in house.walls if w.y1 == WALL_HEIGHT
+            and min(w.x1, x1) - max(w.x0, x0) > 1e-6 and min(w.z1, z1) - max(w.z0, z0) > 1e-6]
+
+
 def test_neighbours_share_one_unlisted_counter() -> None:
     # a Toaster and a Spatula 0.3 m apart (footprint to footprint) beyond the room's far edge,
     # no counter listed: one counter-high box under both; a ball in mid-room stays on the floor
@@ -294,6 +301,8 @@ def test_neighbours_share_one_unlisted_counter() -> None:
     assert _disc_clear(support["box"], pts)
     boxes = [w for w in house.walls if [w.x0, w.z0, w.x1, w.z1] == support["box"]]
     assert len(boxes) == 1 and boxes[0].y0 == 0.0 and boxes[0].y1 == pytest.approx(COUNTER_H)
+    # no full-height wall covers the support's margin: it would hide the front of the counter
+    assert not _overlapping_full_walls(house, support["box"])
     # the ball's footprint lies in agent discs: no support can stand there
     assert ball.y == 0.0 and house.source["placement"][ball.object_id] == "floor"
     assert house.source["unsupported"] == {ball.object_id: "footprint crosses an agent disc"}
@@ -324,6 +333,7 @@ def test_unlisted_supports_on_the_benchmark(rebuilt: list[tuple[EifEpisode, Hous
         for support in house.source["unlisted_supports"]:
             box, h = support["box"], support["height"]
             assert (*box, 0.0, h) in walls, house.house_id
+            assert not _overlapping_full_walls(house, box), (house.house_id, box)  # its front is in view
             assert _disc_clear(box, pts), (house.house_id, box)  # no support covers an agent disc
             for oid in support["objects"]:
                 o = by_id[oid]
