@@ -647,8 +647,9 @@ class AgentSession:
         m = self.map
         # Asked twice without a map update in between (a controller looks, then the
         # tool walks), the answer must be the same list with the same ids: tracking
-        # again would hand the fallback frontiers fresh ids on every call.
-        key = (m.visits, self.pose, tuple(sorted(self.frontier_attempts.items())), len(self.frontier_walks))
+        # again would hand the fallback frontiers fresh ids on every call. Every walk is counted
+        # by count_frontier_walk, so the number of walks stands for the attempt counts too.
+        key = (m.visits, self.pose, len(self.frontier_walks))
         cached = getattr(self, "_frontier_cache", None)
         if cached is not None and cached[0] == key:
             return list(cached[1])

@@ -450,8 +450,8 @@ def rebuild_house(episode: EifEpisode, catalog: Catalog | None = None) -> House:
             raster.box_mask(furniture, it.footprint())  # the listed footprint is never wall
     # nor is any structure drawn: a support's margin and a cut-off piece under a full-height wall
     # would hide what stands on them (short_dev 23: a 0.1 m wall between a bowl and the floor)
-    for w in [*structure, *(WallBox(*box, 0.0, h) for _, box, h in supports)]:
-        raster.box_mask(furniture, _box_of(w))
+    for box in [*map(_box_of, structure), *(box for _, box, _ in supports)]:
+        raster.box_mask(furniture, box)
     wall = wall_mask(raster, free, furniture)
     rows, cols = np.nonzero(~wall)
     bounds = (*raster.edge(cols.min(), rows.min()), *raster.edge(cols.max() + 1, rows.max() + 1))
