@@ -70,9 +70,10 @@ REPLAN_EVERY = 4
 #: A frontier walked to this many times and still there is out of reach of our eyes.
 MAX_FRONTIER_ATTEMPTS = 2
 #: Walks to frontiers centred within this many metres count as walks to the same frontier. Why: a
-#: frontier below the paper's size threshold exists only in the fallback pass, so the tracker loses it
-#: whenever the main pass finds others, and it comes back under a fresh id; counted by id alone, one
-#: border no look-around clears (short_dev 101) drew four walks of 20 to 100 steps.
+#: frontier below the paper's size threshold exists only in the fallback pass; the tracker now gives
+#: it its id back (its retired memory), but a border that splits or merges between passes can still
+#: return under another id, and counted by id alone one border no look-around clears (short_dev 101)
+#: drew four walks of 20 to 100 steps.
 SAME_FRONTIER_M = 0.5
 #: Shares of the paper's frontier threshold tried in turn when no frontier passes it. The first is
 #: the explorer's; the second admits a doorway seen from across a room (about 0.3 m of border and
@@ -93,6 +94,13 @@ POSE_ATTEMPTS = 3
 LOOK_INSIDE_STEP_LIMIT = 40
 #: Steps one navigate call may take before it gives up.
 WALK_STEP_LIMIT = 300
+#: A walk to a frontier stops when the way, walked plus left, grows past this many times the
+#: first plan (plus :data:`DETOUR_SLACK_M`). Why: the first plan runs through unseen floor; when
+#: a wall shows up there, each re-plan goes further round, and one such walk in short_dev 86 spent
+#: its 300 steps touring the house for a frontier 6 m away. Stopped, the frontiers are listed
+#: again with distances on the new map, and a nearer one (or the same, now priced right) wins.
+DETOUR_FACTOR = 2.0
+DETOUR_SLACK_M = 3.0
 
 #: Interaction kind -> the environment's action name.
 INTERACTIONS: dict[str, str] = {
@@ -702,7 +710,7 @@ class AgentSession:
         f = frontiers[frontier_id]
         self.count_frontier_walk(f)
         goals = frontier_goal_points(self.map.grid, self.navgrid(), f, self.navigator.tight_penalty)
-        res, ok, why = self._walk_and_look(goals, look_around, f"frontier {f.id}")
+        res, ok, why = self._walk_and_look(goals, look_around, f"frontier {f.id}", detour=True)
         if not ok:
             seen = f"; on the way you saw {', '.join(res.new_objects)}" if res.new_objects else ""
             raise SessionError(
@@ -727,10 +735,12 @@ class AgentSession:
         return res
 
     def _walk_and_look(self, goals: Iterable[Point] | np.ndarray, look_around: bool,
-                       target: str) -> tuple[NavResult, bool, str]:
-        """Walk to the nearest goal, look around where the walk ended (if it moved or arrived), and report."""
+                       target: str, detour: bool = False) -> tuple[NavResult, bool, str]:
+        """Walk to the nearest goal, look around where the walk ended (if it moved or arrived), and report.
+
+        ``detour``: stop when the way grows much longer than first planned (:data:`DETOUR_FACTOR`)."""
         start = self._mark()
-        ok, why = self._walk(goals)
+        ok, why = self._walk(goals, detour=detour)
         if look_around and (ok or self.steps > start[0]):
             self.look_around(keep_yaw=False)
         return self._nav_result(start, ok, "arrived" if ok else why, target), ok, why
@@ -1004,11 +1014,15 @@ class AgentSession:
         final_horizon: float | None = None,
         unknown: Literal["optimistic", "pessimistic"] = "optimistic",
         limit: int = WALK_STEP_LIMIT,
+        detour: bool = False,
     ) -> tuple[bool, str]:
         """Walk to the nearest goal, re-planning on collisions and when the map blocks the path.
 
         This is the explorer's walk loop (kept private there) plus the final
-        yaw/horizon, an off-plan recovery and a step limit.
+        yaw/horizon, an off-plan recovery and a step limit. With ``detour``,
+        a re-plan whose way (walked plus left) is longer than
+        :data:`DETOUR_FACTOR` times the first plan plus :data:`DETOUR_SLACK_M`
+        ends the walk: the goal lies behind something the first plan did not know.
         """
         goals = [(float(x), float(z)) for x, z in goals]
         if not goals:
@@ -1016,7 +1030,8 @@ class AgentSession:
         nav = self.navigator
         if not nav.plan(self.navgrid(unknown), self.pose, goals, final_yaw, final_horizon):
             return False, "no path on the map"
-        start, since_check, replans = self.steps, 0, 0
+        start, since_check, replans, metres0 = self.steps, 0, 0, self.metres
+        allowed_m = DETOUR_FACTOR * nav.path_length_m() + DETOUR_SLACK_M if detour else math.inf
         while self.steps - start < limit:
             action = nav.next_action(self.pose)
             if action is None:
@@ -1035,6 +1050,9 @@ class AgentSession:
                     fresh, obs.pose, goals, final_yaw, final_horizon
                 ):
                     return False, "the way is blocked"
+                if self.metres - metres0 + nav.path_length_m() > allowed_m:
+                    return False, (f"the way round grew to {self.metres - metres0 + nav.path_length_m():.1f} m "
+                                   f"(more than {allowed_m:.1f} m allowed)")
         return False, f"gave up after {limit} steps"
 
 

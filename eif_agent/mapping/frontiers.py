@@ -345,21 +345,32 @@ class FrontierTracker:
     ``match_radius_m``; pairs are taken greedily by most touching cells, then
     by centroid distance, one-to-one. So on a split the larger piece keeps the
     id, on a merge the merged frontier keeps the id it shares most cells with.
-    Unmatched frontiers get fresh ids from a counter; ids of frontiers that
-    disappear are retired, never handed to another frontier.
+    A frontier that disappears is retired with its cells; a later frontier
+    that matches no current one but touches (or sits near) a retired one gets
+    that id back. Why: a caller that extracts with two size thresholds (the
+    session's fallback pass for small frontiers) hands the tracker the small
+    ones only now and then; without the memory each return was a new id, so a
+    controller holding "frontier 12" found it gone, and walk counts by id
+    restarted. The last ``keep_retired`` are remembered. Only frontiers that
+    match nothing get fresh ids from a counter; an id is never handed to a
+    frontier elsewhere.
     """
 
-    def __init__(self, match_radius_m: float = 1.0, touch_cells: int = 2, **extract_kwargs: Any) -> None:
+    def __init__(self, match_radius_m: float = 1.0, touch_cells: int = 2, keep_retired: int = 64,
+                 **extract_kwargs: Any) -> None:
         self.match_radius_m = match_radius_m
         self.touch_cells = touch_cells
+        self.keep_retired = keep_retired
         self.extract_kwargs = extract_kwargs
         self.frontiers: list[Frontier] = []
+        self.retired: list[Frontier] = []
         self._grid: MapGrid | None = None
         self._next_id = 0
 
     def reset(self) -> None:
         """Forget the previous frontiers (a new episode); ids keep counting up."""
         self.frontiers = []
+        self.retired = []
         self._grid = None
 
     def update(self, explored: np.ndarray, occupancy: np.ndarray, grid: MapGrid) -> list[Frontier]:
@@ -368,31 +379,17 @@ class FrontierTracker:
 
     def assign(self, frontiers: Sequence[Frontier], grid: MapGrid) -> list[Frontier]:
         """Give already-extracted frontiers stable ids (order and labels are kept)."""
-        prev = self.frontiers if self._grid == grid else []
-        pairs = []
-        t = self.touch_cells
-        offs = np.arange(-t, t + 1)
-        dr, dc = (a.ravel() for a in np.meshgrid(offs, offs, indexing="ij"))
-        width = grid.cols + 2 * t  # flat index of (row, col + t): unique for cols in [-t, cols + t)
-        new_cells = np.concatenate([f.cells for f in frontiers]) if frontiers else _empty_cells()
-        new_flat = new_cells[:, 0] * width + new_cells[:, 1] + t
-        owner = np.repeat(np.arange(len(frontiers)), [len(f.cells) for f in frontiers])
-        new_xz = np.array([f.centroid_xz for f in frontiers], np.float64).reshape(-1, 2)
-        for i, p in enumerate(prev):
-            r = (p.cells[:, 0:1] + dr).ravel()
-            c = (p.cells[:, 1:2] + dc).ravel()
-            touch = np.bincount(owner[np.isin(new_flat, r * width + c + t)], minlength=len(frontiers))
-            dist = np.hypot(new_xz[:, 0] - p.centroid_xz[0], new_xz[:, 1] - p.centroid_xz[1])
-            for j in np.flatnonzero((touch > 0) | (dist <= self.match_radius_m)):
-                pairs.append((-int(touch[j]), float(dist[j]), i, int(j)))
-        pairs.sort()
-        ids: dict[int, int] = {}
-        used: set[int] = set()
-        for _, _, i, j in pairs:
-            if j in ids or i in used:
-                continue
-            ids[j] = prev[i].id
-            used.add(i)
+        same_grid = self._grid == grid
+        prev = self.frontiers if same_grid else []
+        retired = self.retired if same_grid else []
+        ids = self._match(frontiers, prev, grid, {})
+        matched_ids = set(ids.values())
+        revived = self._match(frontiers, retired, grid, ids)
+        ids.update(revived)
+        revived_ids = set(revived.values())
+        kept = [f for f in retired if f.id not in revived_ids]
+        kept.extend(p for p in prev if p.id not in matched_ids)
+        self.retired = kept[-self.keep_retired:] if self.keep_retired > 0 else []
         out = []
         for j, f in enumerate(frontiers):
             if j not in ids:
@@ -404,6 +401,39 @@ class FrontierTracker:
         self.frontiers = out
         self._grid = grid
         return out
+
+    def _match(self, frontiers: Sequence[Frontier], olds: Sequence[Frontier], grid: MapGrid,
+               taken: dict[int, int]) -> dict[int, int]:
+        """New index -> old id for the new frontiers not in ``taken``: greedy, one-to-one, by most
+        touching cells (within ``touch_cells``), then by centroid distance (within ``match_radius_m``)."""
+        free = [j for j in range(len(frontiers)) if j not in taken]
+        if not olds or not free:
+            return {}
+        t = self.touch_cells
+        offs = np.arange(-t, t + 1)
+        dr, dc = (a.ravel() for a in np.meshgrid(offs, offs, indexing="ij"))
+        width = grid.cols + 2 * t  # flat index of (row, col + t): unique for cols in [-t, cols + t)
+        cand = [frontiers[j] for j in free]
+        new_flat = np.concatenate([f.cells[:, 0] * width + f.cells[:, 1] + t for f in cand])
+        owner = np.repeat(np.arange(len(cand)), [len(f.cells) for f in cand])
+        new_xz = np.array([f.centroid_xz for f in cand], np.float64).reshape(-1, 2)
+        pairs = []
+        for i, p in enumerate(olds):
+            r = (p.cells[:, 0:1] + dr).ravel()
+            c = (p.cells[:, 1:2] + dc).ravel()
+            touch = np.bincount(owner[np.isin(new_flat, r * width + c + t)], minlength=len(cand))
+            dist = np.hypot(new_xz[:, 0] - p.centroid_xz[0], new_xz[:, 1] - p.centroid_xz[1])
+            for j in np.flatnonzero((touch > 0) | (dist <= self.match_radius_m)):
+                pairs.append((-int(touch[j]), float(dist[j]), i, int(j)))
+        pairs.sort()
+        ids: dict[int, int] = {}
+        used: set[int] = set()
+        for _, _, i, j in pairs:
+            if free[j] in ids or i in used:
+                continue
+            ids[free[j]] = olds[i].id
+            used.add(i)
+        return ids
 
 
 # ------------------------------------------------------------------ tokens

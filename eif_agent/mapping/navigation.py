@@ -644,6 +644,11 @@ class Navigator:
     def has_plan(self) -> bool:
         return bool(self.path)
 
+    def path_length_m(self) -> float:
+        """Metres of the planned path still ahead (from the last located point; 0 without a plan)."""
+        pts = self.path[self.progress:]
+        return float(sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(pts)))
+
     def actions(self, pose: Pose) -> list[str]:
         """The whole remaining action list from ``pose`` (for display and tests)."""
         k = self._locate(pose)

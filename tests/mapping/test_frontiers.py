@@ -322,6 +322,61 @@ def test_tracker_split_keeps_the_id_on_the_larger_piece_and_merge_keeps_one() ->
     assert m.id == a.id
 
 
+def test_a_frontier_seen_only_by_a_smaller_threshold_keeps_its_id() -> None:
+    # The session extracts twice (the paper's threshold, then a fallback for small frontiers): the
+    # small one is missing from every main pass, and must come back under the id it had.
+    t = FrontierTracker(min_cells=50)
+    p = room(0.05, gap_m=3.0)
+    p.clear(1.9, 3.0, 2.0, 3.5)  # a 0.5 m gap in the west wall: 10 cells, the doorway 60
+
+    def fallback() -> dict[tuple[float, float], int]:
+        return {f.centroid_xz: f.id for f in t.assign(p.frontiers(min_cells=5), p.grid)}
+
+    (door,) = t.update(p.explored, p.occupancy, p.grid)
+    first = fallback()
+    small = first[(1.925, 3.225)]
+    assert first[door.centroid_xz] == door.id and small != door.id
+    for _ in range(3):
+        assert [f.id for f in t.update(p.explored, p.occupancy, p.grid)] == [door.id]
+        assert fallback() == first
+    assert small not in [f.id for f in t.retired]  # revived, not held twice
+    forgetful = FrontierTracker(min_cells=50, keep_retired=0)  # the old behaviour: a fresh id each time
+    forgetful.update(p.explored, p.occupancy, p.grid)
+    ids = {f.id for f in forgetful.assign(p.frontiers(min_cells=5), p.grid)}
+    forgetful.update(p.explored, p.occupancy, p.grid)
+    assert {f.id for f in forgetful.assign(p.frontiers(min_cells=5), p.grid)} != ids
+
+
+def test_a_retired_id_goes_only_to_a_frontier_at_its_place() -> None:
+    t = FrontierTracker(min_cells=0)
+    p = room(0.05)
+    p.clear(1.9, 3.0, 2.0, 3.5)  # west gap
+    (west,) = t.update(p.explored, p.occupancy, p.grid)
+    p.wall(1.9, 3.0, 2.0, 3.5)  # closed: west retires
+    assert t.update(p.explored, p.occupancy, p.grid) == [] and [f.id for f in t.retired] == [west.id]
+    p.clear(6.0, 3.0, 6.1, 3.5)  # a gap on the east side: a new place, a new id
+    (east,) = t.update(p.explored, p.occupancy, p.grid)
+    assert east.id not in (west.id,)
+    p.clear(1.9, 3.0, 2.0, 3.5)  # the west gap opens again: its id comes back
+    ids = {f.centroid_xz: f.id for f in t.update(p.explored, p.occupancy, p.grid)}
+    assert ids == {east.centroid_xz: east.id, west.centroid_xz: west.id}
+
+
+def test_retired_memory_is_bounded_and_reset() -> None:
+    t = FrontierTracker(min_cells=0, keep_retired=2)
+    p = room(0.05)
+    ids = []
+    for x in (1.9, 6.0):  # four gaps 2 m or more apart, each opened then closed
+        for z in (2.5, 4.8):
+            p.clear(x, z, x + 0.1, z + 0.4)
+            ids += [f.id for f in t.update(p.explored, p.occupancy, p.grid)]
+            p.wall(x, z, x + 0.1, z + 0.4)
+            t.update(p.explored, p.occupancy, p.grid)
+    assert len(set(ids)) == 4 and [f.id for f in t.retired] == ids[-2:]
+    t.reset()
+    assert t.retired == [] and t.frontiers == []
+
+
 def test_tracker_other_grid_starts_afresh() -> None:
     t = FrontierTracker()
     p = room(0.05, gap_m=3.0)

@@ -91,6 +91,29 @@ def test_navigate_to_frontier_walks_and_looks_around() -> None:
     assert e.value.kind == "bad_argument" and "list_frontiers" in e.value.hint
 
 
+def test_a_frontier_walk_stops_when_the_way_grows_past_the_detour_allowance(monkeypatch) -> None:
+    import eif_agent.tools.session as session_mod
+
+    s, _ = make_session(0)
+    s.look_around()
+    f = s.frontiers()[-1]
+    planned = f.distance_m
+    # No allowance at all: the first check on the way (every REPLAN_EVERY steps) ends the walk.
+    monkeypatch.setattr(session_mod, "DETOUR_FACTOR", 0.0)
+    monkeypatch.setattr(session_mod, "DETOUR_SLACK_M", 0.1)
+    with pytest.raises(SessionError) as e:
+        s.navigate_to_frontier(f.id)
+    assert e.value.kind == "unreachable" and "way round grew" in str(e.value)
+    assert 0 < e.value.details["steps"] <= session_mod.REPLAN_EVERY + 12  # stopped early (plus the look-around)
+    assert s.frontier_walks_to(f) == 1  # the stopped walk counts
+    # With the default allowance the same walk arrives: a plan that holds is never cut.
+    monkeypatch.undo()
+    t, _ = make_session(0)
+    t.look_around()
+    g = next(g for g in t.frontiers() if g.id == f.id)
+    assert g.distance_m == planned and t.navigate_to_frontier(g.id).ok
+
+
 def test_a_frontier_walked_to_twice_is_dropped_even_under_a_fresh_id() -> None:
     # A small frontier lives only in the fallback pass and returns under a new id; walks count by place too.
     from dataclasses import replace
