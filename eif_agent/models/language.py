@@ -112,7 +112,7 @@ def _borrow(goal: Goal, key: str, score: float, objects: list[tuple[Mention, int
       fruit salad" stays fruit: "fruit" is no broader than the salad's vegetables).
     """
     entry = COMMONSENSE[key].subgoals[0]
-    treatments = list(dict.fromkeys([*entry.get("treatments", []), *goal.treatments]))
+    treatments = _treatments(entry.get("treatments", []), goal.treatments)
     update: dict[str, Any] = {"parent_candidates": list(entry.get("parent_candidates", [])), "parent_target": None,
                               "commonsense_key": key, "score": score, "treatments": treatments,
                               "sliced": goal.sliced or bool(entry.get("sliced"))}
@@ -121,6 +121,14 @@ def _borrow(goal: Goal, key: str, score: float, objects: list[tuple[Mention, int
         update["object_candidates"] = [*meant, *(c for c in goal.object_candidates if c not in meant)]
         update["object_target"] = None
     return Goal.model_validate({**goal.model_dump(), **update})
+
+
+def _treatments(entry: Sequence[str], own: Sequence[str]) -> list[Treatment]:
+    """A common-sense entry's treatments, then the sentence's own; where the sentence says cold, the
+    entry's heat goes (and the other way round): "something cold to eat" is not a warm meal chilled."""
+    opposite = {"heat": "cool", "cool": "heat"}
+    kept = [t for t in entry if opposite.get(t) not in own]
+    return list(dict.fromkeys([*kept, *own]))  # type: ignore[list-item]
 
 
 def _category_place(goal: Goal, tokens: list[str], objects: list[tuple[Mention, int]]) -> Goal:
@@ -243,13 +251,15 @@ def _taken_from(roles: dict[str, list[Any]]) -> list[str]:
 
 def _purpose(tokens: list[str]) -> tuple[str, ...] | None:
     """The kind a purpose word beside "something" names (:data:`PURPOSE_KINDS`): "something to eat",
-    "something edible", "read something"."""
+    "something edible", "read something", and with up to three words between, "something cold to eat"
+    (without that, the cold thing to eat could be a mug)."""
     for i, w in enumerate(tokens):
         if w not in GENERIC_OBJECT:
             continue
         near = [tokens[i - 1] if i > 0 else "", tokens[i + 1] if i + 1 < len(tokens) else ""]
-        if near[1] == "to" and i + 2 < len(tokens):
-            near.append(tokens[i + 2])
+        to = next((k for k in range(i + 1, min(i + 5, len(tokens) - 1)) if tokens[k] == "to"), None)
+        if to is not None:
+            near.append(tokens[to + 1])
         for word in near:
             if word in PURPOSE_KINDS:
                 return PURPOSE_KINDS[word]
@@ -362,7 +372,7 @@ def _expand(text: str, key: str, score: float, cues: dict[str, int | None],
     out = []
     for spec in COMMONSENSE[key].subgoals:
         g = Goal(instruction=text, source="commonsense", commonsense_key=key, score=score, **spec)
-        update: dict[str, Any] = {"treatments": list(dict.fromkeys([*g.treatments, *extra]))}
+        update: dict[str, Any] = {"treatments": _treatments(g.treatments, extra)}
         if cues["sliced"] is not None:
             update["sliced"] = True
         if roles["dest"]:

@@ -178,12 +178,22 @@ def test_goal_is_json_safe_and_classify_is_stable(embedder) -> None:
         ("Could you warm up something to eat and serve it on the desk?", "Apple", {"Apple", "Bread", "Egg"}),
         ("Bring me something to read and give me some light.", "Book", {"Book", "Newspaper"}),
         ("Wash something fresh and keep it cold for later.", "Apple", {"Apple", "Tomato", "Lettuce"}),
+        ("I want something cold to eat at the side table.", "Apple", {"Apple", "Tomato", "Lettuce"}),
+        ("I'd like something nice and warm to eat.", "Apple", {"Apple", "Bread", "Egg"}),
     ],
 )
 def test_a_purpose_word_says_what_kind_of_something(text: str, first: str, kinds: set[str], embedder) -> None:
     g = parse(text, embedder)
     assert g.object_target == first and kinds <= set(g.object_candidates)
     assert not {"Mug", "Cup", "Bottle"} & set(g.object_candidates)  # "something" alone would allow them
+
+
+@pytest.mark.parametrize(("text", "wanted", "dropped"), [("Get me something cold to eat.", "cool", "heat"),
+                                                       ("Get me a hot snack.", "heat", "cool")])
+def test_the_sentence_temperature_wins_over_the_common_sense_entry(text: str, wanted: str, dropped: str,
+                                                                   embedder) -> None:
+    g = parse(text, embedder)  # the snack entry heats; "cold" means it is chilled instead, not both
+    assert wanted in g.treatments and dropped not in g.treatments
 
 
 def test_reading_in_the_dark_is_reading_under_a_lamp(embedder) -> None:
