@@ -496,13 +496,26 @@ class _Replayer:
             self._tool(ev)
         elif kind == "targets" and isinstance(ev.record.get("targets"), list):
             self.session.targets = tuple(str(t) for t in ev.record["targets"])
+        elif kind == "episode":  # eif eval: which benchmark episode this is
+            rec = ev.record
+            if rec.get("instruction"):
+                self.replay.instruction = str(rec["instruction"])
+            self.replay.result.update({k: rec[k] for k in ("split", "index", "method", "ablation") if k in rec})
         elif kind in ("result", "end"):
             rec = ev.record
             if rec.get("status"):
                 self.replay.status = str(rec["status"])
             if rec.get("instruction"):
                 self.replay.instruction = str(rec["instruction"])
-            self.replay.result = {k: rec[k] for k in RESULT_KEYS if k in rec}
+            self.replay.result.update({k: rec[k] for k in RESULT_KEYS if k in rec})
+            goal = rec.get("goal")
+            if isinstance(goal, Mapping):  # eif eval's record: the goal check and the failure cause
+                self.replay.result.update({
+                    "success": bool(goal.get("success")), "goal_conditions_met": goal.get("met"),
+                    "goal_conditions_total": goal.get("total"), "goal_rules": goal.get("rules"),
+                    "failure": rec.get("failure")})
+                if not rec.get("status"):
+                    self.replay.status = f"failed: {rec['failure']}" if rec.get("failure") else "done"
 
     # ------------------------------------------------------------------ steps
     def _step(self, rec: Mapping[str, Any]) -> None:

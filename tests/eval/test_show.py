@@ -178,6 +178,25 @@ def test_show_writes_the_pictures_and_a_summary(run: Run, tmp_path: Path) -> Non
     assert info["features"] and info["warnings"] == []
 
 
+def test_an_eval_trace_shows_its_episode_goal_check_and_failure_cause(run: Run, tmp_path: Path) -> None:
+    # eif eval writes an "episode" record and a "result" with the goal check, not eif run's fields
+    def as_eval(lines: list[str]) -> list[str]:
+        episode = {"event": "episode", "split": "short_dev", "index": 7, "instruction": INSTRUCTION,
+                   "task_type": "pick_and_place_simple", "method": "ours", "ablation": None}
+        result = {"event": "result", "failure": "wrong plan", "goal": {
+            "task_type": "pick_and_place_simple", "rules": "correct", "success": False, "met": 0, "total": 1,
+            "conditions": [{"name": "object in parent", "met": False}]}}
+        body = [line for line in lines if '"event": "result"' not in line]
+        return [body[0], json.dumps(episode) + "\n", *body[1:], json.dumps(result) + "\n"]
+
+    files = show_trace(_copy(run, tmp_path, as_eval), tmp_path / "eval", gif=False)
+    info = json.loads(files[-1].read_text())
+    assert info["instruction"] == INSTRUCTION and info["outcome"] == "failed: wrong plan"
+    assert info["success"] is False and info["goal_conditions"] == "0/1"
+    assert info["result"]["split"] == "short_dev" and info["result"]["index"] == 7
+    assert info["result"]["failure"] == "wrong plan" and info["result"]["goal_rules"] == "correct"
+
+
 def test_a_truncated_trace_still_gives_pictures_up_to_its_last_record(run: Run, tmp_path: Path) -> None:
     def cut(lines: list[str]) -> list[str]:
         steps = [i for i, line in enumerate(lines) if '"event": "step"' in line]
