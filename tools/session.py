@@ -1050,9 +1050,9 @@ class AgentSession:
                     fresh, obs.pose, goals, final_yaw, final_horizon
                 ):
                     return False, "the way is blocked"
-                if self.metres - metres0 + nav.path_length_m() > allowed_m:
-                    return False, (f"the way round grew to {self.metres - metres0 + nav.path_length_m():.1f} m "
-                                   f"(more than {allowed_m:.1f} m allowed)")
+                way_m = self.metres - metres0 + nav.path_length_m()
+                if way_m > allowed_m:
+                    return False, f"the way round grew to {way_m:.1f} m (more than {allowed_m:.1f} m allowed)"
         return False, f"gave up after {limit} steps"
 
 

@@ -67,10 +67,6 @@ _EIGHT = np.ones((3, 3), dtype=bool)
 FeaturesAt = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
-def _empty_cells() -> np.ndarray:
-    return np.zeros((0, 2), dtype=np.int64)
-
-
 def _frozen(a: np.ndarray) -> np.ndarray:
     a.setflags(write=False)
     return a
