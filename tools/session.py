@@ -56,6 +56,7 @@ from eif_agent.mapping.navigation import (
     Point,
     look_around_actions,
     path_cost_field,
+    walk_plan,
 )
 from eif_agent.mapping.objects import KnownObject
 from eif_agent.mapping.poses import InteractionPose, Support, box_entry, plan_interaction
@@ -65,8 +66,6 @@ from eif_agent.perception.base import FeatureExtractor, extract_observation
 
 #: The "format" of a trace's start record; bump it when replay-relevant fields change.
 TRACE_FORMAT = "eif-trace/1"
-#: Steps between checks that the planned path is still free on the map (as the explorer).
-REPLAN_EVERY = 4
 #: A frontier walked to this many times and still there is out of reach of our eyes.
 MAX_FRONTIER_ATTEMPTS = 2
 #: Walks to frontiers centred within this many metres count as walks to the same frontier. Why: a
@@ -94,13 +93,6 @@ POSE_ATTEMPTS = 3
 LOOK_INSIDE_STEP_LIMIT = 40
 #: Steps one navigate call may take before it gives up.
 WALK_STEP_LIMIT = 300
-#: A walk to a frontier stops when the way, walked plus left, grows past this many times the
-#: first plan (plus :data:`DETOUR_SLACK_M`). Why: the first plan runs through unseen floor; when
-#: a wall shows up there, each re-plan goes further round, and one such walk in short_dev 86 spent
-#: its 300 steps touring the house for a frontier 6 m away. Stopped, the frontiers are listed
-#: again with distances on the new map, and a nearer one (or the same, now priced right) wins.
-DETOUR_FACTOR = 2.0
-DETOUR_SLACK_M = 3.0
 
 #: Interaction kind -> the environment's action name.
 INTERACTIONS: dict[str, str] = {
@@ -738,7 +730,7 @@ class AgentSession:
                        target: str, detour: bool = False) -> tuple[NavResult, bool, str]:
         """Walk to the nearest goal, look around where the walk ended (if it moved or arrived), and report.
 
-        ``detour``: stop when the way grows much longer than first planned (:data:`DETOUR_FACTOR`)."""
+        ``detour``: stop when the way grows much longer than first planned (:data:`~eif_agent.mapping.navigation.DETOUR_FACTOR`)."""
         start = self._mark()
         ok, why = self._walk(goals, detour=detour)
         if look_around and (ok or self.steps > start[0]):
@@ -1018,42 +1010,15 @@ class AgentSession:
     ) -> tuple[bool, str]:
         """Walk to the nearest goal, re-planning on collisions and when the map blocks the path.
 
-        This is the explorer's walk loop (kept private there) plus the final
-        yaw/horizon, an off-plan recovery and a step limit. With ``detour``,
+        The package's one walk loop (:func:`~eif_agent.mapping.navigation.walk_plan`,
+        which the explorer shares) on this session's map and odometry. With ``detour``,
         a re-plan whose way (walked plus left) is longer than
-        :data:`DETOUR_FACTOR` times the first plan plus :data:`DETOUR_SLACK_M`
+        ``DETOUR_FACTOR`` times the first plan plus ``DETOUR_SLACK_M``
         ends the walk: the goal lies behind something the first plan did not know.
         """
-        goals = [(float(x), float(z)) for x, z in goals]
-        if not goals:
-            return False, "no walkable point there"
-        nav = self.navigator
-        if not nav.plan(self.navgrid(unknown), self.pose, goals, final_yaw, final_horizon):
-            return False, "no path on the map"
-        start, since_check, replans, metres0 = self.steps, 0, 0, self.metres
-        allowed_m = DETOUR_FACTOR * nav.path_length_m() + DETOUR_SLACK_M if detour else math.inf
-        while self.steps - start < limit:
-            action = nav.next_action(self.pose)
-            if action is None:
-                if nav.has_plan:
-                    return True, "arrived"
-                replans += 1  # off the plan (moved by a failed or unexpected action)
-                if replans > 20 or not nav.plan(self.navgrid(unknown), self.pose, goals, final_yaw, final_horizon):
-                    return False, "no path on the map"
-                continue
-            obs = self.step(action)
-            since_check += 1
-            if not obs.last_action_success or since_check >= REPLAN_EVERY:
-                since_check = 0
-                fresh = self.navgrid(unknown)
-                if (not obs.last_action_success or nav.replan_needed(fresh)) and not nav.plan(
-                    fresh, obs.pose, goals, final_yaw, final_horizon
-                ):
-                    return False, "the way is blocked"
-                way_m = self.metres - metres0 + nav.path_length_m()
-                if way_m > allowed_m:
-                    return False, f"the way round grew to {way_m:.1f} m (more than {allowed_m:.1f} m allowed)"
-        return False, f"gave up after {limit} steps"
+        return walk_plan(self.navigator, [(float(x), float(z)) for x, z in goals], step=self.step,
+                         pose=lambda: self.pose, navgrid=lambda: self.navgrid(unknown), limit=limit,
+                         final_yaw=final_yaw, final_horizon=final_horizon, detour=detour)
 
 
 __all__ = [

@@ -38,13 +38,12 @@ from eif_agent.mapping.navigation import (
     Navigator,
     look_around_actions,
     path_cost_field,
+    walk_plan,
 )
 from eif_agent.mapping.render import render_map
 from eif_agent.mapping.semantic_map import SemanticMap
 from eif_agent.perception.attention import RegionAttention
 from eif_agent.perception.base import FeatureExtractor, extract_observation
-
-REPLAN_EVERY = 4  # steps between checks that the planned path is still free on the map
 
 
 def frontier_goal_points(grid: MapGrid, navgrid: NavGrid, frontier: Frontier,
@@ -250,25 +249,24 @@ class FrontierExplorer:
         return self.log
 
     def _walk(self, obs: Observation, goals: np.ndarray) -> Observation:
-        assert self.map is not None
-        navgrid = NavGrid.from_map(self.map.occupancy, self.map.explored, self.map.grid)
-        if not self.navigator.plan(navgrid, obs.pose, goals):
-            return obs
-        since_check = 0
-        while self.log.steps < self._budget:
-            action = self.navigator.next_action(obs.pose)
-            if action is None:
-                break
-            obs = self._act(action)
-            since_check += 1
-            if not obs.last_action_success or since_check >= REPLAN_EVERY:
-                since_check = 0
-                fresh = NavGrid.from_map(self.map.occupancy, self.map.explored, self.map.grid)
-                if (not obs.last_action_success or self.navigator.replan_needed(fresh)) and not self.navigator.plan(
-                    fresh, obs.pose, goals
-                ):
-                    break
-        return obs
+        """Walk to the frontier through the session's loop (:func:`walk_plan`), detour stop included.
+
+        Why the detour stop: the first plan to a frontier crosses unseen
+        floor, and when a wall shows up there the walk would otherwise tour
+        the house; stopped, the next choice is made on the map as it now is.
+        """
+        m = self.map
+        assert m is not None
+        last = [obs]
+
+        def step(action: str) -> Observation:
+            last[0] = self._act(action)
+            return last[0]
+
+        walk_plan(self.navigator, [(float(x), float(z)) for x, z in goals], step=step, pose=lambda: last[0].pose,
+                  navgrid=lambda: NavGrid.from_map(m.occupancy, m.explored, m.grid),
+                  limit=max(0, self._budget - self.log.steps), detour=True)
+        return last[0]
 
     # --------------------------------------------------------------- pictures
     def picture(self, scale: int = 2) -> np.ndarray:

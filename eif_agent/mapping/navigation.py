@@ -27,9 +27,9 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from scipy import ndimage
@@ -748,7 +748,86 @@ class Navigator:
         return True
 
 
+
+#: Steps between checks that the planned path is still free on the map.
+REPLAN_EVERY = 4
+#: A detour-checked walk stops when the way, walked plus left, grows past this many times the
+#: first plan (plus :data:`DETOUR_SLACK_M`). Why: the first plan to a frontier runs through unseen
+#: floor; when a wall shows up there, each re-plan goes further round, and one such walk in
+#: short_dev 86 spent its 300 steps touring the house for a frontier 6 m away. Stopped, the
+#: caller lists the frontiers again with distances on the new map, and a nearer one (or the
+#: same, now priced right) wins.
+DETOUR_FACTOR = 2.0
+DETOUR_SLACK_M = 3.0
+#: Re-plans after the agent left its plan (moved by a failed or unexpected action) before a walk gives up.
+MAX_OFF_PLAN_REPLANS = 20
+
+
+def walk_plan(
+    navigator: Navigator,
+    goals: Sequence[Point],
+    *,
+    step: Callable[[str], Any],
+    pose: Callable[[], Pose],
+    navgrid: Callable[[], NavGrid],
+    limit: int,
+    final_yaw: float | None = None,
+    final_horizon: float | None = None,
+    detour: bool = False,
+) -> tuple[bool, str]:
+    """Walk ``navigator``'s plan to the nearest of ``goals``; ``(arrived, why)``.
+
+    The one walk loop of the package: the agent session and the scripted
+    explorer both walk through it, so a fix to walking reaches both. It
+    re-plans when a move fails and, every :data:`REPLAN_EVERY` steps, when
+    the fresh map blocks the path; it re-plans from where the agent stands
+    when it has left the plan; it stops after ``limit`` steps; with
+    ``detour`` it stops once the way grows past :data:`DETOUR_FACTOR` times
+    the first plan plus :data:`DETOUR_SLACK_M`. ``step`` performs one action
+    and returns the observation (anything with ``last_action_success`` and
+    ``pose``); ``pose`` gives the agent's pose now; ``navgrid`` builds the
+    lattice from the map as it is now. Exceptions from ``step`` (a spent
+    budget) pass through.
+    """
+    if not goals:
+        return False, "no walkable point there"
+    if not navigator.plan(navgrid(), pose(), goals, final_yaw, final_horizon):
+        return False, "no path on the map"
+    taken, since_check, replans, walked_m = 0, 0, 0, 0.0
+    allowed_m = DETOUR_FACTOR * navigator.path_length_m() + DETOUR_SLACK_M if detour else math.inf
+    while taken < limit:
+        here = pose()
+        action = navigator.next_action(here)
+        if action is None:
+            if navigator.has_plan:
+                return True, "arrived"
+            replans += 1
+            if replans > MAX_OFF_PLAN_REPLANS or not navigator.plan(navgrid(), here, goals, final_yaw, final_horizon):
+                return False, "no path on the map"
+            continue
+        obs = step(action)
+        taken += 1
+        if obs.last_action_success:
+            walked_m += math.hypot(obs.pose.x - here.x, obs.pose.z - here.z)
+        since_check += 1
+        if not obs.last_action_success or since_check >= REPLAN_EVERY:
+            since_check = 0
+            fresh = navgrid()
+            if (not obs.last_action_success or navigator.replan_needed(fresh)) and not navigator.plan(
+                fresh, obs.pose, goals, final_yaw, final_horizon
+            ):
+                return False, "the way is blocked"
+            way_m = walked_m + navigator.path_length_m()
+            if way_m > allowed_m:
+                return False, f"the way round grew to {way_m:.1f} m (more than {allowed_m:.1f} m allowed)"
+    return False, f"gave up after {limit} steps"
+
+
 __all__ = [
+    "DETOUR_FACTOR",
+    "DETOUR_SLACK_M",
+    "MAX_OFF_PLAN_REPLANS",
+    "REPLAN_EVERY",
     "STEP",
     "TIGHT_PENALTY",
     "UNKNOWN_PENALTY",
@@ -759,4 +838,5 @@ __all__ = [
     "look_around_actions",
     "path_cost_field",
     "path_to_actions",
+    "walk_plan",
 ]

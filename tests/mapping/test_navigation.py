@@ -13,6 +13,7 @@ import itertools
 import math
 import time
 from collections import deque
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -30,6 +31,7 @@ from eif_agent.mapping.navigation import (
     look_around_actions,
     path_cost_field,
     path_to_actions,
+    walk_plan,
 )
 
 DIRS = ((1, 0), (0, 1), (-1, 0), (0, -1))  # (di, dj) for yaw 0, 90, 180, 270
@@ -720,3 +722,57 @@ def test_points_the_agent_stood_on_stay_open() -> None:
     assert not nav.apply_memory(ng).passable[1, 1]
     nav.on_moved(Pose(0.25, 0.25, 0.0, 0.0))  # ...until the agent stands there once more
     assert nav.apply_memory(ng).passable[1, 1] and (0.25, 0.25) not in nav.blocked_points
+
+
+# ------------------------------------------------------------------ the walk loop
+class LatticeWalker:
+    """An agent on a lattice that moves like the house simulator; its map shows a wall once it has moved."""
+
+    def __init__(self, unknown_rows: list[str], known_rows: list[str], reveal_after: int = 2) -> None:
+        self.pose = Pose(0.0, 0.0, 0.0, 0.0)
+        self.steps = 0
+        self.unknown, self.known = lattice(unknown_rows), lattice(known_rows)
+        self.blocked = {(j * STEP, i * STEP) for i, r in enumerate(known_rows) for j, ch in enumerate(r) if ch == "#"}
+        self.reveal_after = reveal_after
+
+    def step(self, action: str) -> SimpleNamespace:
+        self.pose, ok = sim_step(self.pose, action, self.blocked)
+        self.steps += 1
+        return SimpleNamespace(pose=self.pose, last_action_success=ok)
+
+    def navgrid(self) -> NavGrid:
+        return self.unknown if self.steps < self.reveal_after else self.known
+
+
+#: A goal 1.5 m straight ahead, behind a wall the first plan cannot see; the way round is 7 m.
+_OPEN = ["." * 12] * 3 + ["?" * 11 + "."] + ["." * 12] * 3
+_WALLED = ["." * 12] * 3 + ["#" * 11 + "."] + ["." * 12] * 3
+
+
+def _walk(walker: LatticeWalker, goal: tuple[float, float], **kw) -> tuple[bool, str]:
+    return walk_plan(Navigator(), [goal], step=walker.step, pose=lambda: walker.pose, navgrid=walker.navgrid, **kw)
+
+
+def test_walk_plan_arrives_facing_the_final_yaw() -> None:
+    w = LatticeWalker(_WALLED, _WALLED, reveal_after=0)
+    ok, why = _walk(w, (2.75, 0.5), limit=100, final_yaw=180.0)
+    assert (ok, why) == (True, "arrived")
+    assert (w.pose.x, w.pose.z, w.pose.yaw) == (2.75, 0.5, 180.0)
+
+
+def test_walk_plan_stops_at_its_step_limit_and_without_a_path() -> None:
+    w = LatticeWalker(_WALLED, _WALLED, reveal_after=0)
+    assert _walk(w, (2.75, 1.5), limit=3) == (False, "gave up after 3 steps") and w.steps == 3
+    assert _walk(w, (9.0, 9.0), limit=3) == (False, "no path on the map")
+    no_goal = walk_plan(Navigator(), [], step=w.step, pose=lambda: w.pose, navgrid=w.navgrid, limit=3)
+    assert no_goal == (False, "no walkable point there")
+
+
+def test_walk_plan_detour_stop_ends_a_walk_that_a_hidden_wall_sends_round() -> None:
+    # Without the stop the walk goes the whole way round and arrives.
+    w = LatticeWalker(_OPEN, _WALLED)
+    assert _walk(w, (0.0, 1.5), limit=200) == (True, "arrived") and w.steps > 28
+    # With it, the first check after the wall shows up ends the walk: 7 m round > 2 × 1.5 m + 3 m.
+    w = LatticeWalker(_OPEN, _WALLED)
+    ok, why = _walk(w, (0.0, 1.5), limit=200, detour=True)
+    assert not ok and why.startswith("the way round grew to") and w.steps <= 8

@@ -92,19 +92,19 @@ def test_navigate_to_frontier_walks_and_looks_around() -> None:
 
 
 def test_a_frontier_walk_stops_when_the_way_grows_past_the_detour_allowance(monkeypatch) -> None:
-    import eif_agent.tools.session as session_mod
+    import eif_agent.mapping.navigation as nav_mod
 
     s, _ = make_session(0)
     s.look_around()
     f = s.frontiers()[-1]
     planned = f.distance_m
     # No allowance at all: the first check on the way (every REPLAN_EVERY steps) ends the walk.
-    monkeypatch.setattr(session_mod, "DETOUR_FACTOR", 0.0)
-    monkeypatch.setattr(session_mod, "DETOUR_SLACK_M", 0.1)
+    monkeypatch.setattr(nav_mod, "DETOUR_FACTOR", 0.0)
+    monkeypatch.setattr(nav_mod, "DETOUR_SLACK_M", 0.1)
     with pytest.raises(SessionError) as e:
         s.navigate_to_frontier(f.id)
     assert e.value.kind == "unreachable" and "way round grew" in str(e.value)
-    assert 0 < e.value.details["steps"] <= session_mod.REPLAN_EVERY + 12  # stopped early (plus the look-around)
+    assert 0 < e.value.details["steps"] <= nav_mod.REPLAN_EVERY + 12  # stopped early (plus the look-around)
     assert s.frontier_walks_to(f) == 1  # the stopped walk counts
     # With the default allowance the same walk arrives: a plan that holds is never cut.
     monkeypatch.undo()
