@@ -107,6 +107,10 @@ class PlanStep(BaseModel):
     bindings: dict[str, str] = Field(default_factory=dict)
     """Goal role → handle (or class) this step grounded ("object" → "Mug_1", "parent" → "DiningTable_1"),
     so a stateless planner reads its earlier groundings back from the done steps."""
+    exclude: list[str] = Field(default_factory=list)
+    """Handles the step must not act on, though their class matches its target: the objects other units
+    of the goal use. The first of "two candles", already on the coffee table, is not the second one; with
+    only a class to go on, the controller would otherwise fetch it back (the nearest candle)."""
 
 
 class Action(BaseModel):

@@ -268,12 +268,13 @@ class OfflineController:
     @staticmethod
     def _matches(target: str | None, view: MapView, step: PlanStep) -> list[KnownObjectView]:
         """Known objects a step value may mean, best first: the handle, then its class (and the step's
-        alternatives, for the step's own target), nearest first."""
+        alternatives, for the step's own target), nearest first; never a handle the step excludes."""
         if target is None:
             return []
-        exact = [o for o in (view.get(target),) if o is not None]
+        skip = {*view.unusable, *step.exclude}
+        exact = [o for o in (view.get(target),) if o is not None and o.handle not in step.exclude]
         classes = (handle_class(target), *step.alternatives) if target == step.target else (handle_class(target),)
-        rest = [o for c in classes for o in view.of_type(c, view.unusable) if o.handle != target]
+        rest = [o for c in classes for o in view.of_type(c, sorted(skip)) if o.handle != target]
         return exact + rest
 
     def _embedder(self) -> Any | None:

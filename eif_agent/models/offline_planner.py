@@ -179,11 +179,15 @@ class OfflinePlanner:
             text += f" (the {sub.wanted} cannot be used; the {sub.used_type} serves the same use)"
         elif sub is not None:
             text += f" (no {sub.wanted} found; the {sub.used_type} serves the same use)"
+        # a target known only by its class must not resolve to another unit's object (the candle already
+        # on the table is not the second candle): the grounding left those handles out, and so must the controller
+        exclude = sorted({bound[r] for r in objects if r in bound and r != proto.target}
+                         ) if proto.target in objects and target is not None and not target.known else []
         return PlanStep(
             index=k + 1, text=text, action=proto.action,
             target=None if target is None else target.value, receptacle=None if rec is None else rec.value,
             alternatives=[] if target is None else [a for a in target.alternatives if a != target.object_type],
-            substitution=sub, bindings={n: g.value for n, g in got.items() if g.known},
+            substitution=sub, bindings={n: g.value for n, g in got.items() if g.known}, exclude=exclude,
         )
 
     @staticmethod

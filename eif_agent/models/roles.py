@@ -165,9 +165,20 @@ def assign_roles(tokens: list[str], mentions: list[Mention], cues: dict[str, int
         before = tokens[max(m.start - 2, 0) : m.start]
         if any(m.classes == o.classes for o, _ in out["object"]) and not {"another", "second", "other"} & set(before):
             continue  # "pick up the apple and put the apple ...": the same apple again
-        two = any(w in ("two", "2", "pair") for w in before)
-        out["object"].append((m, 2 if two else 1))
+        out["object"].append((m, 2 if _counts_two(tokens, m) else 1))
     return out
+
+
+def _counts_two(tokens: list[str], m: Mention) -> bool:
+    """Whether the words before a mention ask for two of it: "two apples", "a pair of candles",
+    "a couple of mugs", "both laptops", "both of the apples".
+
+    "Both" counts only when no "and" follows the mention: "both the vase and the statue" names two
+    objects, one of each. (Tokens are singular by now, so the plural cannot say it.)
+    """
+    if any(w in ("two", "2", "pair", "couple") for w in tokens[max(m.start - 2, 0):m.start]):
+        return True
+    return "both" in tokens[max(m.start - 3, 0):m.start] and tokens[m.end:m.end + 1] != ["and"]
 
 
 def clauses(tokens: list[str]) -> list[list[str]]:

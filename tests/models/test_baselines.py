@@ -178,7 +178,7 @@ def test_grounding_fetches_back_from_the_appliance_and_skips_delivered_objects()
     put = PlanStep(index=2, text="", action="put", target="Apple_1", receptacle="DiningTable_1")
     only_first = MapView(known_objects=[obj("Apple_1", dist=0.5), obj("DiningTable_1")])
     second = ground_step(two, 2, [PlanStep(index=1, text="", action="pickup", target="Apple_1"), put], only_first)
-    assert second.target == "Apple" and second.bindings == {"exclude": "Apple_1"}  # explore for another apple
+    assert second.target == "Apple" and second.exclude == ["Apple_1"]  # explore for another apple
     assert ground_step(two, 4, [], only_first).done
 
 
@@ -192,7 +192,7 @@ def test_atomic_controller_passes_steps_whose_state_already_holds() -> None:
     close = c.act(PlanStep(index=3, text="CloseObject fridge", action="close", target="Fridge_1"), [], view)
     assert close.kind == "close" and close.target == "Fridge_1"
     excluded = PlanStep(index=4, text="PickupObject apple", action="pickup", target="Apple",
-                        bindings={"exclude": "Apple_2"})
+                        exclude=["Apple_2"])
     away = MapView(known_objects=[obj("Apple_2", dist=0.5)])
     assert c.act(excluded, [], away).kind == "done"  # nothing else mapped, nothing to explore: not Apple_2
 

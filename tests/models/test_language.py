@@ -79,6 +79,13 @@ def test_pick_two(embedder) -> None:
     assert [(u.object_target, u.parent_target) for u in g.units()] == [("Watch", "Bed"), ("CellPhone", "Sofa")]
     g = parse("Pick up the cup and put the cup on the desk", embedder)  # the same cup, named twice
     assert g.task_type == "pick_and_place_simple"
+    for text in ("Place both laptops on the sofa", "Put both of the apples in the fridge",
+                 "Put a couple of mugs on the desk", "Set a pair of candles on the shelf"):
+        g = parse(text, embedder)  # "both" and "couple" ask for two of one class, as "two" does
+        assert g.task_type == "pick_two_obj_and_place", text
+        assert len(g.units()) == 2 and g.units()[0].object_target == g.units()[1].object_target, text
+    g = parse("Pick up both the vase and the statue and put them on the side table", embedder)
+    assert [u.object_target for u in g.units()] == ["Vase", "Statue"]  # "both" joins two names: one of each
 
 
 def test_look_at_in_light(embedder) -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from eif_agent.models.base import FrontierView, KnownObjectView, MapView, PlanStep
+from eif_agent.models.offline_controller import OfflineController
 from eif_agent.models.offline_planner import OfflinePlanner
 
 
@@ -134,6 +135,21 @@ def test_pick_two_uses_two_different_objects(planner: OfflinePlanner) -> None:
     steps = run(planner, "Put two candles on the shelf", mv)
     picked = [s.target for s in steps if s.action == "pickup"]
     assert picked == ["Candle_1", "Candle_2"]
+
+
+def test_the_second_of_two_is_never_the_first_one_again(planner: OfflinePlanner, embedder) -> None:
+    """With one candle seen (and delivered), the second candle is a class to search for, not Candle_1."""
+    mv = view(obj("Candle_1", 0.5), obj("CoffeeTable_1", 0.5))
+    done: list[PlanStep] = []
+    for _ in range(4):  # go to / pick up / go to the table / put: the first unit
+        done.append(planner.next_step("Put two candles on the coffee table", done, mv))
+    second = planner.next_step("Put two candles on the coffee table", done, mv)
+    assert (second.action, second.target, second.exclude) == ("navigate", "Candle", ["Candle_1"])
+    # and the controller explores for another rather than walking back to the one on the table
+    act = OfflineController(embedder=embedder).act(second, [], mv)
+    assert act.kind == "explore" and act.target != "Candle_1"
+    assert OfflineController(embedder=embedder).act(second.model_copy(update={"exclude": []}), [], mv).target \
+        == "Candle_1"  # without the exclusion it would fetch it back (what it did before)
 
 
 def test_patience_turns_unseen_into_absent(embedder) -> None:

@@ -17,8 +17,8 @@ sense. It only does the bookkeeping any executor needs:
   appliance earlier in the task (the potato it put in the microwave), and
   *skips* the instances it has already delivered to the place the plan puts
   that class last (the first apple of "put two apples on the table").
-  The skipped handles travel in ``PlanStep.bindings["exclude"]`` so the
-  controller does not walk back to them either.
+  The skipped handles travel in ``PlanStep.exclude`` so the controller does
+  not walk back to them either.
 
 :class:`AtomicController` is our :class:`OfflineController` told that each
 step is one interaction: a step whose state already holds (open what is
@@ -59,8 +59,6 @@ GRAMMAR: dict[str, StepAction] = {
 WORD: dict[str, str] = {v: k for k, v in GRAMMAR.items()}
 #: Receptacles a put is wrapped in Open/Close for (FILM's list; Box is left out, §4.1.2).
 WRAP_OPEN = frozenset({"Fridge", "Cabinet", "Microwave", "Drawer", "Safe"})
-#: The bindings key that lists handles a step must not use (see module docstring).
-EXCLUDE = "exclude"
 
 
 @dataclass(frozen=True)
@@ -165,14 +163,8 @@ def ground_step(plan: Sequence[Atomic], k: int, done_steps: Sequence[PlanStep], 
         target = next(iter(fetch))  # out of the map's sight inside the appliance: act where it was put
     if target in fetch:
         receptacle = fetch[target]
-    bindings = {EXCLUDE: ",".join(sorted(delivered))} if delivered else {}
     return PlanStep(index=k + 1, text=a.text(), action=a.action, target=target, receptacle=receptacle,
-                    alternatives=list(a.alternatives), bindings=bindings)
-
-
-def excluded(step: PlanStep) -> set[str]:
-    """The handles a step must not use (:data:`EXCLUDE`)."""
-    return {h for h in step.bindings.get(EXCLUDE, "").split(",") if h}
+                    alternatives=list(a.alternatives), exclude=sorted(delivered))
 
 
 class AtomicController(OfflineController):
@@ -208,12 +200,6 @@ class AtomicController(OfflineController):
             if step.action == "close" and is_open is False:
                 return f"{obj.handle} is already closed"
         return None
-
-    @staticmethod
-    def _matches(target: str | None, view: MapView, step: PlanStep) -> list[KnownObjectView]:
-        """The parent's matches less the handles the step excludes (already delivered)."""
-        skip = excluded(step)
-        return [o for o in OfflineController._matches(target, view, step) if o.handle not in skip]
 
 
 def catalog_name(words: str) -> str | None:
