@@ -192,10 +192,10 @@ def _concrete(text: str, tokens: list[str], cues: dict[str, int | None], roles: 
     dests: list[Mention] = roles["dest"]
     mrecep = roles["mrecep"][0].classes[0] if roles["mrecep"] else None
     objects: list[tuple[Mention, int]] = roles["object"]
-    if mrecep is None and len(dests) >= 2 and len(objects) == 1 and not treatments:
+    if mrecep is None and len(dests) >= 2 and len(objects) == 1:
         first = default_catalog().get(dests[0].classes[0])
         if first.is_movable_receptacle:  # "put the watch in the bowl, then the bowl on the table"
-            mrecep, dests = first.name, dests[1:]
+            mrecep, dests = first.name, dests[1:]  # also after a treatment: "wash a fork, put it in a pot, ..."
     look = cues["look"] is not None and (cues["light"] is not None or bool(roles["toggle"]))
     common: dict[str, Any] = {"instruction": text, "treatments": treatments, "sliced": cues["sliced"] is not None}
     if look:
@@ -219,6 +219,12 @@ def _concrete(text: str, tokens: list[str], cues: dict[str, int | None], roles: 
         pairs = [list(d.classes) for d in dests] if len(dests) == len(units) else [parent] * len(units)
         subgoals = [Goal(instruction=text, task_type="pick_and_place_simple", object_candidates=list(m.classes),
                          parent_candidates=p, sliced=common["sliced"]) for (m, _), p in zip(units, pairs, strict=True)]
+        if common.get("toggle_when") in ("before", "after"):
+            # "put the ladle, the salt shaker and the soap bottle on the counter, then turn on the lamp": the
+            # switch belongs to the whole request; it goes with the first unit or the last, as the words order it
+            k = 0 if common["toggle_when"] == "before" else -1
+            subgoals[k] = subgoals[k].model_copy(update={"toggle_candidates": common["toggle_candidates"],
+                                                         "toggle_when": common["toggle_when"]})
         first = subgoals[0]
         return Goal(instruction=text, object_candidates=first.object_candidates,
                     parent_candidates=first.parent_candidates, sliced=common["sliced"], subgoals=subgoals,

@@ -71,6 +71,23 @@ def test_movable_receptacle(embedder) -> None:
             "pick_and_place_with_movable_recep", "Pencil", "Mug", "Desk"), text
 
 
+def test_a_treatment_keeps_its_movable_receptacle(embedder) -> None:
+    g = parse("Wash a fork, put it in a pot and put the pot in the cabinet.", embedder)
+    assert (g.object_target, g.treatments, g.mrecep_target, g.parent_target) == ("Fork", ["clean"], "Pot", "Cabinet")
+    g = parse("Heat the potato in the microwave then place it in the fridge", embedder)  # no vessel: none invented
+    assert (g.mrecep_target, g.parent_target) == (None, "Fridge")
+
+
+def test_several_objects_keep_the_switch_the_request_ends_or_starts_with(embedder) -> None:
+    g = parse("Put the dish sponge, the pot and the salt shaker on the side table, then turn on the floor lamp.",
+              embedder)
+    units = g.units()
+    assert [u.object_target for u in units] == ["DishSponge", "Pot", "SaltShaker"]
+    assert [u.toggle_when for u in units] == [None, None, "after"] and units[-1].toggle_candidates == ["FloorLamp"]
+    g = parse("Turn on the desk lamp, then put the cup and the pan in the cabinet.", embedder)
+    assert [u.toggle_when for u in g.units()] == ["before", None] and g.units()[0].toggle_candidates == ["DeskLamp"]
+
+
 def test_pick_two(embedder) -> None:
     g = parse("Set two candles on the shelf", embedder)
     assert g.task_type == "pick_two_obj_and_place"
