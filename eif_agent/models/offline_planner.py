@@ -68,10 +68,12 @@ def expand(goal: Goal) -> tuple[list[Proto], dict[str, Role]]:
     """The ungrounded plan of a goal: the step prototypes and the roles they name.
 
     Role names carry the unit's number after the first ("object", "object2"),
-    so two units never share a grounding by accident.
+    so two units never share a grounding by accident; units that name the same
+    place share its parent role on purpose (one receptacle holds both).
     """
     protos: list[Proto] = []
     roles: dict[str, Role] = {}
+    parents: dict[tuple[str, ...], str] = {}  # parent classes -> the role of the first unit that named them
     for k, unit in enumerate(goal.units()):
         sfx = "" if k == 0 else str(k + 1)
 
@@ -117,7 +119,12 @@ def expand(goal: Goal) -> tuple[list[Proto], dict[str, Role]]:
             protos.append(Proto("pickup", mrecep))
             carry, carry_base = mrecep, "mrecep"
         if unit.parent_candidates:
-            go("put", carry, role("parent", unit.parent_candidates, "receptacle", carry_base))
+            # units that name the same place share one parent role, so both cell phones go on the same
+            # counter top (the goal counts them in one receptacle), not each on the nearest one at the time
+            key = tuple(unit.parent_candidates)
+            parent = parents.get(key) or role("parent", unit.parent_candidates, "receptacle", carry_base)
+            parents.setdefault(key, parent)
+            go("put", carry, parent)
         if unit.sliced and unit.slice_after_place:
             go("pickup", role("knife", KNIVES, "tool"))
             go("slice", obj)

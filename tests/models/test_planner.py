@@ -152,6 +152,21 @@ def test_the_second_of_two_is_never_the_first_one_again(planner: OfflinePlanner,
         == "Candle_1"  # without the exclusion it would fetch it back (what it did before)
 
 
+def test_two_objects_for_one_place_go_into_the_same_receptacle(planner: OfflinePlanner) -> None:
+    """The second cell phone goes on the counter top the first went on, though another is nearer by then."""
+    counter_1, phone_1, phone_2 = obj("CounterTop_1", 1.0), obj("CellPhone_1", 1.5), obj("CellPhone_2", 3.0)
+    text = "Put two cell phones on the counter top"
+    done: list[PlanStep] = []
+    for _ in range(4):  # the first unit, with CounterTop_1 nearest
+        done.append(planner.next_step(text, done, view(counter_1, phone_1, phone_2)))
+    moved = view(obj("CounterTop_1", 6.0), obj("CounterTop_2", 0.5), phone_2)  # the agent walked on
+    rest = [planner.next_step(text, done, moved)]
+    while not rest[-1].done:
+        rest.append(planner.next_step(text, [*done, *rest], moved))
+    puts = [s.receptacle for s in [*done, *rest] if s.action == "put"]
+    assert puts == ["CounterTop_1", "CounterTop_1"]
+
+
 def test_patience_turns_unseen_into_absent(embedder) -> None:
     p = OfflinePlanner(embedder=embedder, patience=10)
     mv = view(obj("Mug_1")).model_copy(update={"step": 12})
