@@ -748,7 +748,6 @@ class Navigator:
         return True
 
 
-
 #: Steps between checks that the planned path is still free on the map.
 REPLAN_EVERY = 4
 #: A detour-checked walk stops when the way, walked plus left, grows past this many times the

@@ -101,6 +101,11 @@ def _affords(cls: str, role: Role, carried: str | None) -> bool:
     return False  # appliances: heat is a Microwave, cooling a Fridge; no stand-in counts
 
 
+def held_by_others(name: str, bound: Mapping[str, str], object_roles: Sequence[str]) -> list[str]:
+    """The handles the other object roles are bound to: what role ``name`` must not take (sorted)."""
+    return sorted({bound[r] for r in object_roles if r in bound and r != name})
+
+
 def ground(
     role: Role,
     view: MapView,
@@ -120,8 +125,7 @@ def ground(
     if role.name in bound and bound[role.name] not in view.unusable:
         value = bound[role.name]
         return Grounding(value, type_of(value, view), view.get(value) is not None or value == view.held)
-    exclude = [bound[r] for r in object_roles if r in bound and r != role.name] if role.kind == "object" else []
-    exclude = [*exclude, *view.unusable]
+    exclude = [*(held_by_others(role.name, bound, object_roles) if role.kind == "object" else []), *view.unusable]
     # every instance seen failed (full, out of reach): look for another while exploring, then substitute
     blocked = any(view.of_type(c) for c in role.classes) and not any(view.of_type(c, exclude) for c in role.classes)
     carried = type_of(bound[role.holds], view) if role.holds and role.holds in bound else None

@@ -271,10 +271,10 @@ class OfflineController:
         alternatives, for the step's own target), nearest first; never a handle the step excludes."""
         if target is None:
             return []
-        skip = {*view.unusable, *step.exclude}
         exact = [o for o in (view.get(target),) if o is not None and o.handle not in step.exclude]
         classes = (handle_class(target), *step.alternatives) if target == step.target else (handle_class(target),)
-        rest = [o for c in classes for o in view.of_type(c, sorted(skip)) if o.handle != target]
+        skip = [*view.unusable, *step.exclude]
+        rest = [o for c in classes for o in view.of_type(c, skip) if o.handle != target]
         return exact + rest
 
     def _embedder(self) -> Any | None:

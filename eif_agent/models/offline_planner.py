@@ -35,7 +35,7 @@ from eif_agent.envs.house.catalog import default_catalog
 from eif_agent.models.base import MapView, PlanStep, StepAction, Substitution, is_handle
 from eif_agent.models.embeddings import default_embedder
 from eif_agent.models.goal import Goal
-from eif_agent.models.grounding import Grounding, Role, ground
+from eif_agent.models.grounding import Grounding, Role, ground, held_by_others
 from eif_agent.models.language import parse_instruction
 
 KNIVES = ("Knife", "ButterKnife")
@@ -122,9 +122,9 @@ def expand(goal: Goal) -> tuple[list[Proto], dict[str, Role]]:
             # units that name the same place share one parent role, so both cell phones go on the same
             # counter top (the goal counts them in one receptacle), not each on the nearest one at the time
             key = tuple(unit.parent_candidates)
-            parent = parents.get(key) or role("parent", unit.parent_candidates, "receptacle", carry_base)
-            parents.setdefault(key, parent)
-            go("put", carry, parent)
+            if key not in parents:
+                parents[key] = role("parent", unit.parent_candidates, "receptacle", carry_base)
+            go("put", carry, parents[key])
         if unit.sliced and unit.slice_after_place:
             go("pickup", role("knife", KNIVES, "tool"))
             go("slice", obj)
@@ -188,8 +188,8 @@ class OfflinePlanner:
             text += f" (no {sub.wanted} found; the {sub.used_type} serves the same use)"
         # a target known only by its class must not resolve to another unit's object (the candle already
         # on the table is not the second candle): the grounding left those handles out, and so must the controller
-        exclude = sorted({bound[r] for r in objects if r in bound and r != proto.target}
-                         ) if proto.target in objects and target is not None and not target.known else []
+        unknown_object = proto.target in objects and target is not None and not target.known
+        exclude = held_by_others(proto.target, bound, objects) if unknown_object and proto.target else []
         return PlanStep(
             index=k + 1, text=text, action=proto.action,
             target=None if target is None else target.value, receptacle=None if rec is None else rec.value,
