@@ -35,6 +35,10 @@ from typing import Any
 FOOD = ("Apple", "Bread", "Egg", "Lettuce", "Potato", "Tomato")
 DRINKWARE = ("Mug", "Cup", "Bottle", "WineBottle")
 EATING_SURFACES = ("DiningTable", "CounterTop", "CoffeeTable")
+#: Small things that lie around and belong in a box or drawer, smallest first (catalog sizes).
+LOOSE_ITEMS = ("KeyChain", "CreditCard", "Pencil", "Pen", "CellPhone", "Watch", "RemoteControl", "Book")
+#: How many loose items one "tidy up" puts away at most (the 2nd and later only if already seen).
+TIDY_ITEMS = 3
 
 
 @dataclass(frozen=True)
@@ -86,12 +90,14 @@ COMMONSENSE: dict[str, CommonsenseEntry] = {
             "Tomato are the catalog's salad vegetables",
     ),
     "tidy": CommonsenseEntry(
-        phrases=("tidy up the room", "clean up the mess", "put things away", "organize the items lying around"),
-        subgoals=({"task_type": "pick_and_place_simple", "object_candidates": ["Book", "RemoteControl", "Pencil",
-                   "Pen", "CellPhone", "KeyChain", "CreditCard", "Watch"],
-                   "parent_candidates": ["Box", "Drawer", "Shelf", "ShelvingUnit"]},),
-        why="tidying moves small loose items into a container; these are the small items ALFRED's Box and "
-            "Drawer accept",
+        phrases=("tidy up the room", "clean up the mess", "put things away", "organize the items lying around",
+                 "clear away the clutter"),
+        subgoals=tuple({"task_type": "pick_and_place_simple", "object_candidates": list(LOOSE_ITEMS),
+                        "parent_candidates": ["Box", "Drawer", "Shelf", "ShelvingUnit"], "optional": k > 0}
+                       for k in range(TIDY_ITEMS)),
+        why="tidying moves the small loose items into one container: every such item already seen, up to "
+            f"{TIDY_ITEMS} (the first is searched for if none is seen). These are the small items ALFRED's Box and "
+            "Drawer accept, smallest first, since the smaller fits any box (a Book may not)",
     ),
     "dishes": CommonsenseEntry(
         phrases=("wash the dishes", "clean the plates", "do the washing up", "rinse the cups"),

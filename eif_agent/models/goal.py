@@ -20,6 +20,10 @@ field, and adds what a planner needs to act on it:
 - ``subgoals``: a sequence of concrete goals (two objects to place, the
   expansion of "make breakfast"). A goal with subgoals is done when each
   subgoal is; its own target fields mirror the first subgoal.
+- ``optional``: a subgoal done only if an object for it is already on the
+  map when its turn comes ("put the small things lying around into a box":
+  every loose item seen goes in, but the agent does not search the house
+  for a third). Optional subgoals come last, so skipping one ends the task.
 """
 
 from __future__ import annotations
@@ -65,6 +69,7 @@ class Goal(BaseModel):
     treatments: list[Treatment] = Field(default_factory=list)
     toggle_when: Literal["holding", "after", "before"] | None = None
     subgoals: list[Goal] = Field(default_factory=list)
+    optional: bool = False
     source: Literal["rules", "embedding", "affordance", "commonsense", "none"] = "rules"
     commonsense_key: str | None = None
     score: float | None = None  # cosine of the commonsense match, when one was used

@@ -114,18 +114,20 @@ def ground(
     absent: bool,
     embedder: Any | None = None,
     object_roles: Sequence[str] = (),
+    avoid: Sequence[str] = (),
 ) -> Grounding:
     """Resolve ``role`` against ``view`` (see module docstring).
 
     ``bound`` holds the groundings already made (from the done steps); a
     bound role stays bound unless the caller marked its handle unusable. ``absent`` says an unseen class may be
     replaced. ``object_roles`` are the other carried roles, whose handles
-    this one must not reuse.
+    this one must not reuse; ``avoid`` more handles it must not take.
     """
     if role.name in bound and bound[role.name] not in view.unusable:
         value = bound[role.name]
         return Grounding(value, type_of(value, view), view.get(value) is not None or value == view.held)
-    exclude = [*(held_by_others(role.name, bound, object_roles) if role.kind == "object" else []), *view.unusable]
+    exclude = [*(held_by_others(role.name, bound, object_roles) if role.kind == "object" else []), *view.unusable,
+               *avoid]
     # every instance seen failed (full, out of reach): look for another while exploring, then substitute
     blocked = any(view.of_type(c) for c in role.classes) and not any(view.of_type(c, exclude) for c in role.classes)
     carried = type_of(bound[role.holds], view) if role.holds and role.holds in bound else None

@@ -346,6 +346,8 @@ def _abstract(text: str, tokens: list[str], emb: Any | None) -> Goal | None:
         else:
             subgoals += _expand(text, ck, cs, c_cues, c_roles)
     subgoals = _merge_toggles(subgoals)
+    # an optional unit is skipped by ending the task, so the ones that must happen go first
+    subgoals = [g for g in subgoals if not g.optional] + [g for g in subgoals if g.optional]
     if not subgoals:
         return None
     first = subgoals[0]

@@ -28,7 +28,7 @@ stays that Mug).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from eif_agent.envs.house.catalog import default_catalog
@@ -44,11 +44,17 @@ APPLIANCE = {"heat": ("Microwave",), "cool": ("Fridge",), "clean": ("SinkBasin",
 
 @dataclass(frozen=True)
 class Proto:
-    """One step before grounding: an action on roles."""
+    """One step before grounding: an action on roles, and which unit of the goal it serves.
+
+    ``optional``: the unit is done only if its object is already on the map when
+    it starts (:attr:`~eif_agent.models.goal.Goal.optional`).
+    """
 
     action: StepAction
     target: str | None = None
     receptacle: str | None = None
+    unit: int = 0
+    optional: bool = False
 
 
 def _knife_rests() -> tuple[str, ...]:
@@ -76,6 +82,7 @@ def expand(goal: Goal) -> tuple[list[Proto], dict[str, Role]]:
     parents: dict[tuple[str, ...], str] = {}  # parent classes -> the role of the first unit that named them
     for k, unit in enumerate(goal.units()):
         sfx = "" if k == 0 else str(k + 1)
+        first = len(protos)
 
         fits = tuple(APPLIANCE[t][0] for t in unit.treatments)
 
@@ -130,6 +137,7 @@ def expand(goal: Goal) -> tuple[list[Proto], dict[str, Role]]:
             go("slice", obj)
         if unit.toggle_when in ("holding", "after") and unit.toggle_candidates:
             go("toggle_on", role("toggle", unit.toggle_candidates, "toggle"))
+        protos[first:] = [replace(p, unit=k, optional=unit.optional) for p in protos[first:]]
     return protos, roles
 
 
@@ -169,10 +177,17 @@ class OfflinePlanner:
         objects = [r for r, spec in roles.items() if spec.kind == "object"]
         emb = (self.embedder or default_embedder()) if self.use_embeddings else None
         proto = protos[k]
+        avoid = _already_placed(protos, k, map_view, bound, objects, roles) if proto.optional else {}
+        if proto.optional and (k == 0 or protos[k - 1].unit != proto.unit):
+            skip = _skip_optional(roles, avoid, map_view, bound, absent, emb, objects)
+            if skip is not None:
+                return PlanStep(index=k + 1, text=f"Step {k + 1}. Task completed ({skip}).", action="done",
+                                done=True)
         got: dict[str, Grounding] = {}
         for name in (proto.target, proto.receptacle):
             if name is not None:
-                got[name] = ground(roles[name], map_view, bound, absent=absent, embedder=emb, object_roles=objects)
+                got[name] = ground(roles[name], map_view, bound, absent=absent, embedder=emb, object_roles=objects,
+                                   avoid=avoid.get(name, ()))
                 if got[name].known:
                     bound = {**bound, name: got[name].value}
         target = got.get(proto.target) if proto.target else None
@@ -212,6 +227,35 @@ class OfflinePlanner:
                         if s.substitution is not None and s.substitution.used == value:
                             subs[role] = s.substitution
         return bound, subs
+
+
+def _already_placed(protos: Sequence[Proto], k: int, view: MapView, bound: dict[str, str], objects: list[str],
+                    roles: dict[str, Role]) -> dict[str, list[str]]:
+    """The object role of step ``k``'s unit → the seen objects of its classes already in the unit's place.
+
+    An optional unit tidies what is still lying around: the pencil already in
+    the box is not taken out and put back. (A mandatory unit may reuse it: one
+    of "two candles" already on the table still counts.)
+    """
+    unit = [p for p in protos if p.unit == protos[k].unit]
+    obj = next((p.target for p in unit if p.target in objects), None)
+    place = next((bound[p.receptacle] for p in reversed(unit) if p.action == "put" and p.receptacle in bound), None)
+    if obj is None:
+        return {}
+    return {obj: [o.handle for c in roles[obj].classes for o in view.of_type(c) if place and o.receptacle == place]}
+
+
+def _skip_optional(roles: dict[str, Role], avoid: dict[str, list[str]], view: MapView, bound: dict[str, str],
+                   absent: bool, emb: Any | None, objects: list[str]) -> str | None:
+    """Why the optional unit about to start is skipped (None: do it): no object for it is seen yet."""
+    name = next(iter(avoid), None)
+    if name is None:  # a unit with nothing to carry (a switch): nothing to have seen
+        return None
+    got = ground(roles[name], view, bound, absent=absent, embedder=emb, object_roles=objects, avoid=avoid[name])
+    if got.known and got.substitution is None:
+        return None
+    classes = roles[name].classes
+    return f"no other {', '.join(classes[:3])}{', …' if len(classes) > 3 else ''} seen"
 
 
 def _text(action: str, target: Grounding | None, rec: Grounding | None) -> str:

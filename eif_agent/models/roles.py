@@ -43,7 +43,10 @@ BOUNDARY = frozenset({".", ",", ";", ":", "!", "?", "then", "and", "after", "bef
 ADJECTIVES = frozenset({*SLICE_ADJ, "clean", "cleaned", "washed", "dirty", "hot", "cold", "chilled", "warm",
                         "heated", "cooled", "cooked", "fresh", "small", "big", "large", "little", "red", "green",
                         "empty", "whole", "other", "nearby", "raw", "same", "first", "second", "top", "of", "open",
-                        "opened", "closed", "available"})
+                        "opened", "closed", "available", "designated", "provided", "given", "proper",
+                        "appropriate", "right", "correct", "nearest"})
+#: "a box *for storing* the items": the words after a container that make it where things go.
+STORE_FOR = frozenset({"storing", "keeping", "holding", "storage", "collecting"})
 APPLIANCES: dict[Treatment, frozenset[str]] = {
     "heat": frozenset({"Microwave", "StoveBurner", "Toaster", "CoffeeMachine"}),
     "cool": frozenset({"Fridge"}),
@@ -136,6 +139,10 @@ def assign_roles(tokens: list[str], mentions: list[Mention], cues: dict[str, int
             continue
         if prep in SOURCE:
             out["source"].append(m)
+            continue
+        if spec.receptacle and tokens[m.end:m.end + 1] == ["for"] and set(tokens[m.end + 1:m.end + 3]) & STORE_FOR \
+                and not any(w in PLACE for w in tokens[clause_span(tokens, m.start)[0]:m.start]):
+            out["dest"].append(m)  # "prepare the box for storing the items": the box is where they go
             continue
         if prep in ("near", "open"):
             out["opened" if prep == "open" else "landmark"].append(m)

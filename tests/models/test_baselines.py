@@ -73,6 +73,18 @@ def test_llm_planner_replans_the_rest_with_newly_seen_objects(embedder: object) 
     assert again.target == "CoffeeTable_1"
 
 
+def test_llm_planner_writes_an_optional_unit_only_with_another_visible_class(embedder: object) -> None:
+    """ "Tidy up …": one item per visible loose class, as a model reading the visible objects would write."""
+    text = "Tidy up: put the small things lying around into a box."
+    planner = LLMPlanner(embedder=embedder)
+    planner.next_step(text, [], MapView(known_objects=[obj("Pencil_1"), obj("Watch_1"), obj("Box_1")]))
+    assert [a.text() for a in planner.plan or [] if a.action == "pickup"] == ["PickupObject pencil",
+                                                                              "PickupObject watch"]
+    alone = LLMPlanner(embedder=embedder)
+    alone.next_step(text, [], MapView())  # nothing seen: the first item only, searched for
+    assert [a.text() for a in alone.plan or [] if a.action == "pickup"] == ["PickupObject keychain"]
+
+
 def test_llm_planner_stops_replanning_after_five(embedder: object) -> None:
     planner = LLMPlanner(embedder=embedder)
     for _ in range(8):

@@ -178,6 +178,25 @@ def test_two_wishes_become_two_subgoals(embedder) -> None:
     assert units[0].commonsense_key == "snack" and units[-1].toggle_target == "Television"
 
 
+def test_tidying_means_every_loose_item_into_one_container(embedder) -> None:
+    """The first item must happen; up to two more only if already seen (``optional``), smallest first."""
+    units = parse("Tidy up: put the small things lying around into a box.", embedder).units()
+    assert [u.optional for u in units] == [False, True, True]
+    assert {tuple(u.parent_candidates) for u in units} == {("Box",)}
+    assert units[0].object_candidates[0] == "KeyChain" and units[0].object_candidates[-1] == "Book"
+    units = parse("Tidy up the room and then turn on the television.", embedder).units()
+    assert [bool(u.toggle_candidates) for u in units] == [False, True, False, False]  # optional ones last
+
+
+@pytest.mark.parametrize("text", ["Preparing and storing items in the designated box",
+                                  "Prepare the box for storing the items lying around"])
+def test_a_box_for_storing_is_where_things_go(text: str, embedder) -> None:
+    units = parse(text, embedder).units()
+    assert units[0].parent_candidates == ["Box"] and "Box" not in units[0].object_candidates
+    # a place verb keeps the box the thing carried
+    assert parse("Put the box for storing on the table.", embedder).object_target == "Box"
+
+
 def test_commonsense_threshold_rejects_concrete_requests(embedder) -> None:
     for text in ("Put the apple on the table", "Open the drawer", "Find the laptop"):
         key, score = match_commonsense(text, embedder)

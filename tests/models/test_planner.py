@@ -235,3 +235,39 @@ def test_an_empty_source_lets_any_instance_serve(planner: OfflinePlanner) -> Non
         update={"opened": ["Fridge_1"], "searched": ["Fridge_1"]})
     steps = run(planner, text, mv)
     assert texts(steps)[2:4] == ["Go to the Apple", "Pick up the Apple"] and steps[2].target == "Apple_1"
+
+
+TIDY = "Tidy up: put the small things lying around into a box."
+
+
+def test_tidying_puts_every_loose_item_seen_into_the_one_box(planner: OfflinePlanner) -> None:
+    """Three items seen, three put away, all in the box the first went into; then the task ends."""
+    mv = view(obj("Pencil_1", 1.0), obj("CellPhone_1", 2.0), obj("Book_1", 3.0), obj("Box_1", 1.5),
+              obj("Box_2", 5.0))
+    steps = run(planner, TIDY, mv)
+    assert [s.target for s in steps if s.action == "pickup"] == ["Pencil_1", "CellPhone_1", "Book_1"]
+    assert {s.receptacle for s in steps if s.action == "put"} == {"Box_1"}
+    assert steps[-1].text.endswith("Task completed.")
+
+
+def test_tidying_does_not_search_the_house_for_a_second_item(planner: OfflinePlanner) -> None:
+    """The first item is searched for; the optional ones end the task when nothing else is seen."""
+    assert planner.next_step(TIDY, [], view(obj("Box_1"))).target == "KeyChain"  # nothing seen: explore
+    steps = run(planner, TIDY, view(obj("Watch_1", 1.0), obj("Box_1", 2.0)))
+    assert [s.target for s in steps if s.action == "pickup"] == ["Watch_1"]
+    assert steps[-1].done and "no other KeyChain, CreditCard, Pencil, … seen" in steps[-1].text
+
+
+def test_tidying_leaves_what_is_already_in_the_box(planner: OfflinePlanner) -> None:
+    in_box = KnownObjectView(handle="Pen_1", object_type="Pen", x=0.0, z=0.0, distance_m=1.5,
+                             inside_opened_receptacle=True, receptacle="Box_1")
+    steps = run(planner, TIDY, view(obj("Pencil_1", 1.0), in_box, obj("Box_1", 1.5)))
+    assert [s.target for s in steps if s.action == "pickup"] == ["Pencil_1"]
+
+
+def test_optional_units_come_after_the_ones_that_must_happen(planner: OfflinePlanner) -> None:
+    """ "Tidy up … and then turn on the TV": skipping the 2nd item (by ending the task) keeps the TV."""
+    steps = run(planner, "Tidy up the room and then turn on the television.",
+                view(obj("Pencil_1", 1.0), obj("Box_1", 1.5), obj("Television_1", 3.0)))
+    assert [s.action for s in steps if s.action in ("pickup", "put", "toggle_on")] == ["pickup", "put",
+                                                                                      "toggle_on"]

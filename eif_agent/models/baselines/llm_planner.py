@@ -270,10 +270,26 @@ class LLMPlanner:
         seen = set(self.seen_objs)
 
         def choose(role: Role) -> str:
-            return next((c for c in role.classes if c in seen), role.classes[0])
+            return chosen.get(role.name) or next((c for c in role.classes if c in seen), role.classes[0])
 
         protos, roles = expand(self.goal(instruction))
-        return from_protos(protos, roles, choose)
+        # an optional unit (the 2nd loose item to tidy) is written only with a visible class no earlier unit
+        # took, as a model reading "Visible objects are …" would; none left: the unit is left out
+        chosen: dict[str, str] = {}
+        used: set[str] = set()
+        kept = []
+        for unit in dict.fromkeys(p.unit for p in protos):
+            steps = [p for p in protos if p.unit == unit]
+            obj = next((p.target for p in steps if p.target and roles[p.target].kind == "object"), None)
+            if steps[0].optional and obj is not None:
+                cls = next((c for c in roles[obj].classes if c in seen and c not in used), None)
+                if cls is None:
+                    continue
+                chosen[obj] = cls
+            if obj is not None:
+                used.add(choose(roles[obj]))
+            kept += steps
+        return from_protos(kept, roles, choose)
 
     # ------------------------------------------------------------------ prompt
     def _embedder(self) -> Any | None:
