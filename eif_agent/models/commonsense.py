@@ -125,6 +125,7 @@ CATEGORY_NOUNS: dict[str, tuple[str, ...]] = {
     "drink": DRINKWARE,
     "beverage": DRINKWARE,
     "dishes": ("Plate", "Bowl", "Mug", "Cup"),
+    "dish": ("Plate", "Bowl", "Mug", "Cup"),  # "clean a dish": any piece of the washable tableware
     "tableware": ("Plate", "Bowl", "Cup", "Fork", "Spoon"),
     "crockery": ("Plate", "Bowl", "Mug", "Cup"),
     "cutlery": ("Fork", "Spoon", "Knife", "ButterKnife"),

@@ -63,7 +63,7 @@ EXTRA_ALIASES: dict[str, tuple[str, ...]] = {
     "computer": ("Laptop", "Desktop"), "teddy": ("TeddyBear",), "clock": ("AlarmClock",),
     "bookshelf": ("Shelf", "ShelvingUnit"), "shelves": ("Shelf", "ShelvingUnit"), "cupboard": ("Cabinet",),
     "chest of drawers": ("Dresser",), "frying pan": ("Pan",), "skillet": ("Pan",), "teapot": ("Kettle",),
-    "coffee maker": ("CoffeeMachine",), "laundry basket": ("LaundryHamper",), "dish": ("Plate",),
+    "coffee maker": ("CoffeeMachine",), "laundry basket": ("LaundryHamper",),
     "loaf": ("Bread",), "toast": ("Bread",), "television stand": ("TVStand",), "tv table": ("TVStand",),
     "bat": ("BaseballBat",), "racket": ("TennisRacket",), "card": ("CreditCard",), "rag": ("Cloth",),
     "dishcloth": ("Cloth",), "figurine": ("Statue",), "couch": ("Sofa",), "nightstand": ("SideTable",),

@@ -197,6 +197,11 @@ def test_a_box_for_storing_is_where_things_go(text: str, embedder) -> None:
     assert parse("Put the box for storing on the table.", embedder).object_target == "Box"
 
 
+def test_a_dish_is_any_washable_tableware(embedder) -> None:
+    g = parse("Clean a dish and put it back in the cabinet.", embedder)
+    assert g.object_candidates[0] == "Plate" and {"Bowl", "Cup", "Mug"} <= set(g.object_candidates)
+
+
 def test_commonsense_threshold_rejects_concrete_requests(embedder) -> None:
     for text in ("Put the apple on the table", "Open the drawer", "Find the laptop"):
         key, score = match_commonsense(text, embedder)
