@@ -163,6 +163,7 @@ def _line_of_sight(
     grid: MapGrid,
     final_run: float = 0.0,
     tol: float = 0.02,
+    surface: np.ndarray | None = None,
 ) -> np.ndarray:
     """Whether each sight line (camera (P, 3) -> points (P, S, 3)) is clear of blocking cells.
 
@@ -172,6 +173,12 @@ def _line_of_sight(
     come right before the target (``target`` cells) with nothing in between:
     that is the counter in front of a small object standing on it, while a
     wall with free floor behind it still blocks.
+
+    With heights, a cell blocks when its top is above the ray less ``tol``
+    (a margin for height noise). ``surface`` cells (what the target rests
+    on) block only when their top is above the ray *plus* ``tol``: the ray to
+    a thing lying on a shelf at eye height skims that shelf, and with the
+    margin the shelf itself would hide everything on it.
     """
     d = pts - cam[:, None, :]
     length = np.hypot(d[..., 0], d[..., 2])
@@ -189,7 +196,10 @@ def _line_of_sight(
     if height is not None:
         top = height[rc, cc]
         top = np.where(np.isnan(top), np.inf, top)
-        hit &= top > y - tol
+        above = top > y - tol
+        if surface is not None:
+            above = np.where(surface[rc, cc] & inside, top > y + tol, above)
+        hit &= above
         return ~hit.any(axis=-1)
     if final_run <= 0.0:
         return ~hit.any(axis=-1)
@@ -395,7 +405,10 @@ def interaction_pose(
         # the stand we look at is above the stand's front, which a top-height map can't say)
         inner = _footprint_mask(grid, fp, 0) & ~held_by
         blocker |= occ & inner & (np.nan_to_num(obstacle_height, nan=np.inf) > y1 + 0.05)
-    clear = _line_of_sight(cam, samples, blocker, own, obstacle_height, grid, run)
+    surface = None
+    if support is not None and obstacle_height is not None and support.opening is None:
+        surface = _footprint_mask(grid, support.footprint, 1)  # what it lies on: see _line_of_sight
+    clear = _line_of_sight(cam, samples, blocker, own, obstacle_height, grid, run, surface=surface)
     if support is not None:
         clear &= _entry_ok(cam, samples, support, opening_inset)
 

@@ -123,6 +123,29 @@ def test_pose_for_an_apple_on_a_table_is_in_reach_in_view_and_not_too_close() ->
     assert flat is not None and guess is not None
 
 
+def test_a_flat_thing_on_a_shelf_at_eye_height_is_seen_over_the_shelf_it_lies_on() -> None:
+    """A CD on a 1.53 m shelving unit: the sight line skims the shelf top 4 cm below the camera.
+
+    With the height-noise margin the shelf would hide all it holds; known as the support, it
+    blocks only what rises above the ray (generated short · large, seed 3, episode 1).
+    """
+    s = room()
+    shelf = (0.5, 2.8, 1.5, 3.2)
+    s.box(shelf, 1.533)
+    cd = (0.95, 2.95, 1.05, 3.05)
+    ng = s.navgrid()
+    kw = dict(obstacle_height=s.height, start_xz=(1.0, 1.0))
+    assert interaction_pose(cd, (1.534, 1.536), ng, s.occ, s.grid, **kw) is None  # the shelf hides it
+    on_shelf = interaction_pose(cd, (1.534, 1.536), ng, s.occ, s.grid,
+                                support=Support(shelf, (0.0, 1.533)), **kw)
+    assert on_shelf is not None and on_shelf.distance <= 1.4
+    # something taller standing on that shelf still blocks
+    s.box((0.95, 2.6, 1.05, 2.8), 1.9)
+    blocked = interaction_pose(cd, (1.534, 1.536), s.navgrid(), s.occ, s.grid,
+                               support=Support(shelf, (0.0, 1.533)), **kw)
+    assert blocked is None or blocked.z > 3.0 or abs(blocked.x - 1.0) > 0.3
+
+
 def test_points_the_target_did_not_show_from_are_left_out() -> None:
     s = room()
     s.box((2.3, 2.6, 3.7, 3.4), 0.76)
