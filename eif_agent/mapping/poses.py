@@ -388,9 +388,10 @@ def interaction_pose(
     # (d) line of sight, independent of yaw and horizon
     own = _footprint_mask(grid, fp, 1)
     ignore = own.copy()
+    support_cells = None if support is None else _footprint_mask(grid, support.footprint, 1)
     held_by = np.zeros(grid.shape, dtype=bool)
-    if support is not None and (obstacle_height is None or support.opening is not None):
-        held_by = _footprint_mask(grid, support.footprint, 1)
+    if support_cells is not None and (obstacle_height is None or support.opening is not None):
+        held_by = support_cells
         ignore |= held_by
     # without heights or a known support, an object above the floor is taken to rest on
     # the furniture its footprint is on (see _line_of_sight); with a known support that
@@ -405,10 +406,10 @@ def interaction_pose(
         # the stand we look at is above the stand's front, which a top-height map can't say)
         inner = _footprint_mask(grid, fp, 0) & ~held_by
         blocker |= occ & inner & (np.nan_to_num(obstacle_height, nan=np.inf) > y1 + 0.05)
-    surface = None
-    if support is not None and obstacle_height is not None and support.opening is None:
-        surface = _footprint_mask(grid, support.footprint, 1)  # what it lies on: see _line_of_sight
-    clear = _line_of_sight(cam, samples, blocker, own, obstacle_height, grid, run, surface=surface)
+    # what it lies on, with heights: those cells block only what rises above the ray (see _line_of_sight)
+    lies_on = support_cells if obstacle_height is not None and support is not None and support.opening is None \
+        else None
+    clear = _line_of_sight(cam, samples, blocker, own, obstacle_height, grid, run, surface=lies_on)
     if support is not None:
         clear &= _entry_ok(cam, samples, support, opening_inset)
 

@@ -177,17 +177,21 @@ class OfflinePlanner:
         objects = [r for r, spec in roles.items() if spec.kind == "object"]
         emb = (self.embedder or default_embedder()) if self.use_embeddings else None
         proto = protos[k]
-        avoid = _already_placed(protos, k, map_view, bound, objects, roles) if proto.optional else {}
-        if proto.optional and (k == 0 or protos[k - 1].unit != proto.unit):
-            skip = _skip_optional(roles, avoid, map_view, bound, absent, emb, objects)
-            if skip is not None:
-                return PlanStep(index=k + 1, text=f"Step {k + 1}. Task completed ({skip}).", action="done",
+        unit = [p for p in protos if p.unit == proto.unit]
+        obj = unit_object(unit, roles) if proto.optional else None
+        avoid = _already_placed(unit, obj, map_view, bound, roles) if obj else []
+        if obj and unit[0] is proto:  # an optional unit starts: only with an object already seen
+            seen = ground(roles[obj], map_view, bound, absent=absent, embedder=emb, object_roles=objects, avoid=avoid)
+            if not seen.known or seen.substitution is not None:
+                classes = roles[obj].classes
+                why = f"no other {', '.join(classes[:3])}{', …' if len(classes) > 3 else ''} seen"
+                return PlanStep(index=k + 1, text=f"Step {k + 1}. Task completed ({why}).", action="done",
                                 done=True)
         got: dict[str, Grounding] = {}
         for name in (proto.target, proto.receptacle):
             if name is not None:
                 got[name] = ground(roles[name], map_view, bound, absent=absent, embedder=emb, object_roles=objects,
-                                   avoid=avoid.get(name, ()))
+                                   avoid=avoid if name == obj else ())
                 if got[name].known:
                     bound = {**bound, name: got[name].value}
         target = got.get(proto.target) if proto.target else None
@@ -229,33 +233,23 @@ class OfflinePlanner:
         return bound, subs
 
 
-def _already_placed(protos: Sequence[Proto], k: int, view: MapView, bound: dict[str, str], objects: list[str],
-                    roles: dict[str, Role]) -> dict[str, list[str]]:
-    """The object role of step ``k``'s unit → the seen objects of its classes already in the unit's place.
+def unit_object(steps: Sequence[Proto], roles: dict[str, Role]) -> str | None:
+    """The object role a unit's steps carry (its first object target), or None (a switch only)."""
+    return next((p.target for p in steps if p.target is not None and roles[p.target].kind == "object"), None)
+
+
+def _already_placed(unit: Sequence[Proto], obj: str, view: MapView, bound: dict[str, str],
+                    roles: dict[str, Role]) -> list[str]:
+    """The seen objects of role ``obj``'s classes already in the place the unit puts it.
 
     An optional unit tidies what is still lying around: the pencil already in
     the box is not taken out and put back. (A mandatory unit may reuse it: one
     of "two candles" already on the table still counts.)
     """
-    unit = [p for p in protos if p.unit == protos[k].unit]
-    obj = next((p.target for p in unit if p.target in objects), None)
     place = next((bound[p.receptacle] for p in reversed(unit) if p.action == "put" and p.receptacle in bound), None)
-    if obj is None:
-        return {}
-    return {obj: [o.handle for c in roles[obj].classes for o in view.of_type(c) if place and o.receptacle == place]}
-
-
-def _skip_optional(roles: dict[str, Role], avoid: dict[str, list[str]], view: MapView, bound: dict[str, str],
-                   absent: bool, emb: Any | None, objects: list[str]) -> str | None:
-    """Why the optional unit about to start is skipped (None: do it): no object for it is seen yet."""
-    name = next(iter(avoid), None)
-    if name is None:  # a unit with nothing to carry (a switch): nothing to have seen
-        return None
-    got = ground(roles[name], view, bound, absent=absent, embedder=emb, object_roles=objects, avoid=avoid[name])
-    if got.known and got.substitution is None:
-        return None
-    classes = roles[name].classes
-    return f"no other {', '.join(classes[:3])}{', …' if len(classes) > 3 else ''} seen"
+    if place is None:
+        return []
+    return [o.handle for c in roles[obj].classes for o in view.of_type(c) if o.receptacle == place]
 
 
 def _text(action: str, target: Grounding | None, rec: Grounding | None) -> str:

@@ -79,7 +79,7 @@ from eif_agent.models.embeddings import default_embedder, text_vectors
 from eif_agent.models.goal import Goal
 from eif_agent.models.grounding import Role
 from eif_agent.models.language import parse_instruction
-from eif_agent.models.offline_planner import expand
+from eif_agent.models.offline_planner import expand, unit_object
 from eif_agent.perception.base import softmax
 from eif_agent.perception.text_features import class_words
 
@@ -268,6 +268,7 @@ class LLMPlanner:
     def template_plan(self, instruction: str) -> list[Atomic]:
         """The offline plan: our template expansion, one class per role (seen readings first)."""
         seen = set(self.seen_objs)
+        chosen: dict[str, str] = {}  # role -> the class an optional unit was written with
 
         def choose(role: Role) -> str:
             return chosen.get(role.name) or next((c for c in role.classes if c in seen), role.classes[0])
@@ -275,12 +276,11 @@ class LLMPlanner:
         protos, roles = expand(self.goal(instruction))
         # an optional unit (the 2nd loose item to tidy) is written only with a visible class no earlier unit
         # took, as a model reading "Visible objects are …" would; none left: the unit is left out
-        chosen: dict[str, str] = {}
         used: set[str] = set()
         kept = []
         for unit in dict.fromkeys(p.unit for p in protos):
             steps = [p for p in protos if p.unit == unit]
-            obj = next((p.target for p in steps if p.target and roles[p.target].kind == "object"), None)
+            obj = unit_object(steps, roles)
             if steps[0].optional and obj is not None:
                 cls = next((c for c in roles[obj].classes if c in seen and c not in used), None)
                 if cls is None:
