@@ -27,7 +27,7 @@ from eif_agent.envs.house.episodes import (
     parse_episode,
 )
 from eif_agent.envs.house.navgrid import AGENT_RADIUS, BLOCKING_MAX_BOTTOM
-from eif_agent.envs.house.rebuild import FREE_HALF, IN_OFFSET
+from eif_agent.envs.house.rebuild import FREE_HALF, IN_OFFSET, Raster, front_clearance
 from eif_agent.envs.house.scene import WALL_HEIGHT, House, SceneObject
 from eif_agent.envs.house.supports import VANITY_HEIGHT
 from eif_agent.errors import InvalidArgumentError, MalformedEpisodeError, MissingDataError
@@ -314,6 +314,31 @@ def test_doorway_across_reachable_floor_starts_open() -> None:
     across, beside = sorted((o for o in house.objects if o.object_type == "Doorway"), key=lambda o: -o.z)
     assert across.is_open and house.source["doorways"][across.object_id] == "open"
     assert not beside.is_open and house.source["doorways"][beside.object_id] == "closed"
+
+
+def test_no_wall_before_a_fridge_door() -> None:
+    # the room's free floor ends at z = 2.625; a fridge whose door faces it from 0.355 m away,
+    # and a table as far away beside it: the gap rule alone draws a 5 cm wall row in front of both
+    objects = "[Fridge: (1.4, 3.185, 0.6, 0.41), DiningTable: (2.2, 3.185, 0.6, 0.41)]"
+    house = load_eif_episode(_room_record(objects))
+    fridge = next(o for o in house.objects if o.object_type == "Fridge")
+    table = next(o for o in house.objects if o.object_type == "DiningTable")
+    assert fridge.facing == 180.0 and fridge.footprint()[1] == pytest.approx(2.98)
+    fx0, fz0, fx1, _ = fridge.footprint()
+    assert not _overlapping_full_walls(house, (fx0, 2.625, fx1, fz0))  # the door opens onto floor
+    tx0, tz0, tx1, _ = table.footprint()
+    assert _overlapping_full_walls(house, (tx0 + 0.05, 2.625, tx1 - 0.05, tz0))  # a table opens nothing
+
+
+def test_front_clearance_stops_at_the_floor_and_spares_blind_lines() -> None:
+    raster = Raster(0.0, 0.0, nx=10, nz=10, res=0.1)
+    free = np.zeros((10, 10), dtype=bool)
+    free[6:, 2:5] = True  # free floor above rows 6.. for columns 2-4 only
+    clear = front_clearance(raster, free, [((0.2, 0.0, 0.8, 0.3), 0.0)], depth=0.6)
+    # columns 2-4 leave the face (z = 0.3, row 3) and meet the floor at row 6: rows 3-5 cleared
+    assert clear[3:6, 2:5].all() and not clear[6:, :].any()
+    # columns 5-7 meet no floor within 0.6 m: left alone (a wall the container backs onto)
+    assert not clear[:, 5:].any() and not clear[:3, :].any()
 
 
 def test_synthetic_rebuild_is_deterministic() -> None:

@@ -46,6 +46,7 @@ RES = 0.05  # metres per raster cell, as the paper's semantic map
 MARGIN = 0.5  # metres of raster around the data, so the outer walls have thickness
 FREE_HALF = GRID_SIZE / 2.0  # a reachable point frees the 0.25 m square around it
 GAP = 0.3  # cells this close to furniture *and* to free floor stay floor, not thin walls
+FRONT_CLEAR = 0.6  # metres before an openable container's open side that stay floor (see front_clearance)
 FIT_MARGIN = 0.9  # metres: furniture reaches at most this far past the outermost reachable point
 IN_OFFSET = 0.05  # metres above a container's bottom for things *in* it
 BASIN_SCALE = 0.8  # a SinkBasin's footprint relative to its Sink's
@@ -190,6 +191,48 @@ def nearest_clear_cell(x: float, z: float, points: np.ndarray, reach: float = 0.
 def wall_mask(raster: Raster, free: np.ndarray, furniture: np.ndarray, gap: float = GAP) -> np.ndarray:
     """Wall = neither free floor, nor furniture, nor a thin gap between the two."""
     return ~(free | furniture | (raster.near(free, gap) & raster.near(furniture, gap)))
+
+
+def front_strip(footprint: Box, facing: float, depth: float = FRONT_CLEAR) -> Box:
+    """The ``depth``-deep rectangle before the side of ``footprint`` that ``facing`` (0, 90, 180, 270) names."""
+    x0, z0, x1, z1 = footprint
+    return {
+        0.0: (x0, z1, x1, z1 + depth),
+        90.0: (x1, z0, x1 + depth, z1),
+        180.0: (x0, z0 - depth, x1, z0),
+        270.0: (x0 - depth, z0, x0, z1),
+    }[facing % 360.0]
+
+
+def front_clearance(raster: Raster, free: np.ndarray, fronts: list[tuple[Box, float]],
+                    depth: float = FRONT_CLEAR) -> np.ndarray:
+    """Cells between the open side of floor-standing openable containers and the free floor.
+
+    Why: the free floor is only where the agent's disc fits, and a fridge's
+    front is often 0.3-0.4 m from the nearest reachable square, wider than the
+    :data:`GAP` rule spares. The raster then drew a 5 cm wall a step in front
+    of the door (short_dev 102: the egg on the fridge's floor showed only
+    through a 0.3 m slot at the fridge's side). A container is opened and
+    looked into from the floor in front of it, so nothing stands there.
+
+    Each line of cells leaving the face (a column for a face to ±z, a row for
+    ±x) is cleared up to its first free cell, if one lies within ``depth``; a
+    line that meets no free floor is left alone, so the clearance never
+    spills sideways into a real wall (a fridge set into a corner) and never
+    opens a wall the container merely backs onto.
+    """
+    clear = np.zeros_like(free)
+    for (x0, z0, x1, z1), facing in fronts:
+        sx0, sz0, sx1, sz1 = front_strip((x0, z0, x1, z1), facing, depth)
+        rows, cols = raster._span(sz0, sz1, raster.oz, raster.nz), raster._span(sx0, sx1, raster.ox, raster.nx)
+        sub = free[rows, cols]
+        if not sub.size:
+            continue
+        axis = 0 if facing % 180.0 == 0.0 else 1  # the axis that leaves the face
+        away = sub if facing in (0.0, 90.0) else np.flip(sub, axis=axis)
+        before = (np.cumsum(away, axis=axis) == 0) & away.any(axis=axis, keepdims=True)
+        clear[rows, cols] |= before if facing in (0.0, 90.0) else np.flip(before, axis=axis)
+    return clear
 
 
 def merge_walls(wall: np.ndarray, raster: Raster, height: float = WALL_HEIGHT) -> list[WallBox]:
@@ -452,23 +495,25 @@ def rebuild_house(episode: EifEpisode, catalog: Catalog | None = None) -> House:
     # would hide what stands on them (short_dev 23: a 0.1 m wall between a bowl and the floor)
     for box in [*map(_box_of, structure), *(box for _, box, _ in supports)]:
         raster.box_mask(furniture, box)
-    wall = wall_mask(raster, free, furniture)
+    pivots = np.array([(it.x, it.z) for it in items]).reshape(-1, 2)
+    nearest = np.argmin(((pivots[:, None, :] - pts[None, :, :]) ** 2).sum(axis=2), axis=1) if items else []
+    facings = [cardinal_yaw(float(pts[n][0]) - it.x, float(pts[n][1]) - it.z) for n, it in zip(nearest, items, strict=True)]
+    fronts = [(it.box if it.box is not None else it.footprint(), facings[i]) for i, it in enumerate(items)
+              if it.parent is None and it.placement == "floor" and it.spec.openable and it.spec.contain == "in"]
+    wall = wall_mask(raster, free, furniture) & ~front_clearance(raster, free, fronts)
     rows, cols = np.nonzero(~wall)
     bounds = (*raster.edge(cols.min(), rows.min()), *raster.edge(cols.max() + 1, rows.max() + 1))
 
     ids = _object_ids(items)
-    pivots = np.array([(it.x, it.z) for it in items]).reshape(-1, 2)
-    nearest = np.argmin(((pivots[:, None, :] - pts[None, :, :]) ** 2).sum(axis=2), axis=1) if items else []
     objects = []
     doorways: dict[str, str] = {}
     for i, it in enumerate(items):
         x0, z0, x1, z1 = it.box if it.box is not None else it.footprint()
-        near = pts[nearest[i]]
         obj = SceneObject(
             object_id=ids[i], object_type=it.spec.name,
             x=round((x0 + x1) / 2, 4), z=round((z0 + z1) / 2, 4), y=round(float(it.y or 0.0), 4),
             size_x=round(x1 - x0, 4), size_y=round(it.h, 4), size_z=round(z1 - z0, 4),
-            facing=cardinal_yaw(float(near[0]) - it.x, float(near[1]) - it.z),
+            facing=facings[i],
             parent_id=None if it.parent is None else ids[it.parent],
         )
         if obj.object_type == "Doorway":
