@@ -18,8 +18,7 @@ stay there". This backend decides the same thing by rule:
   receptacle that usually keeps that kind of thing (catalog ``receives`` ∩
   :data:`~eif_agent.models.commonsense.STORAGE`: an Egg in the Fridge, a
   Fork in a Drawer), else explore the frontier with the best
-  ``relevance − DISTANCE_WEIGHT · distance_m + SIZE_WEIGHT · ln(size / 20)``
-  (longer borders hide more unseen floor), where relevance is the
+  ``relevance − DISTANCE_WEIGHT · distance_m``, where relevance is the
   cosine between the frontier's mean map token and the target's text
   embedding in context (:meth:`OfflineController.query_vectors`; the map's
   features come from the same encoder, so the space is shared). With no
@@ -60,10 +59,6 @@ from eif_agent.models.grounding import type_of
 
 #: Relevance (cosine) traded for one metre of extra walking when choosing a frontier.
 DISTANCE_WEIGHT = 0.03
-#: Score per e-fold of frontier length (see :meth:`OfflineController.frontier_scores`).
-SIZE_WEIGHT = 0.15
-#: The frontier length, in cells, that the size term scores 0: 1 m of border at the default 5 cm.
-SIZE_REF_CELLS = 20
 #: Failed open/close/toggle attempts after which the sub-plan moves on.
 STATE_RETRIES = 2
 #: Failed walks to (or openings of) a search candidate, or walks to a frontier, after which the
@@ -110,12 +105,10 @@ class OfflineController:
     """Rule-based :class:`~eif_agent.models.base.Controller` (see module docstring). Deterministic."""
 
     def __init__(self, *, embedder: Any | None = None, reach_m: float = DEFAULT_REACH_M,
-                 distance_weight: float = DISTANCE_WEIGHT, size_weight: float = SIZE_WEIGHT,
-                 use_embeddings: bool = True) -> None:
+                 distance_weight: float = DISTANCE_WEIGHT, use_embeddings: bool = True) -> None:
         self.embedder = embedder
         self.reach_m = reach_m
         self.distance_weight = distance_weight
-        self.size_weight = size_weight
         self.use_embeddings = use_embeddings
         self._key: tuple[Any, ...] | None = None
         self._index = 0
@@ -335,23 +328,11 @@ class OfflineController:
         return np.stack(out)
 
     def frontier_scores(self, classes: Sequence[str], frontiers: Sequence[Any], view: MapView) -> dict[int, float]:
-        """``relevance − w · distance + s · ln(size / 20 cells)`` per frontier id (see module docstring).
+        """``relevance − w · distance`` per frontier id (see module docstring).
 
         A frontier without tokens gets the mean relevance of those with
         tokens (or the caller's ``FrontierView.relevance``): no evidence
-        either way, so only its distance and size should count.
-
-        Why the size term: relevance describes what was seen *near* a
-        frontier, not how much lies behind it. In a large house the best
-        relevance is often a sliver left at the edge of a room already
-        searched (the kitchen's corner, for a bowl), and the agent walked
-        back to it across the house while the long border of an unseen wing
-        waited. A longer border is, on average, more unseen floor. Measured
-        on the validation files (generated, large, seed 3; 100 episodes)
-        against ``s = 0``: 0.1 / 0.15 / 0.2 cut the summed steps of the
-        episodes both solve by 2.7 / 2.5 / 3.2 % and lose none (0.2 gains one
-        short episode); 0.3 loses two abstract episodes. 0.15 keeps a margin
-        from that edge.
+        either way, so only its distance should count.
         """
         views = {f.id: f for f in view.frontiers}
         emb = self._embedder()
@@ -370,13 +351,11 @@ class OfflineController:
         out = {}
         for i in ids:
             if i in views:
-                dist, size = views[i].distance_m, views[i].size
+                dist = views[i].distance_m
             else:
                 f = next(f for f in frontiers if int(f.id) == i)
                 dist = float(f.distance_m) if getattr(f, "distance_m", None) is not None else 0.0
-                size = int(getattr(f, "size", 0))
-            length = self.size_weight * float(np.log(max(size, 1) / SIZE_REF_CELLS)) if self.size_weight else 0.0
-            out[i] = rel.get(i, neutral) - self.distance_weight * dist + length
+            out[i] = rel.get(i, neutral) - self.distance_weight * dist
         return out
 
     def _explore(self, target: str, alternatives: Sequence[str], frontiers: Sequence[Any], view: MapView,

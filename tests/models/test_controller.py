@@ -57,21 +57,6 @@ def test_without_tokens_the_nearer_frontier_wins(controller: OfflineController) 
     assert (act.kind, act.frontier_id) == ("explore", 9)
 
 
-def test_a_long_border_outweighs_a_few_metres(controller: OfflineController) -> None:
-    # equal (no) evidence: a 3 m border 5 m away beats a 0.5 m sliver 2 m away (ln 6 * 0.15 > 3 m * 0.03) ...
-    views = [FrontierView(id=1, label="A", centroid_xz=(0, 0), size=10, distance_m=2.0),
-             FrontierView(id=2, label="B", centroid_xz=(1, 0), size=60, distance_m=5.0)]
-    act = controller.act(step("navigate", "Egg"), [], MapView(frontiers=views, step=1))
-    assert (act.kind, act.frontier_id) == ("explore", 2)
-    scores = controller.frontier_scores(["Egg"], [], MapView(frontiers=views, step=1))
-    assert scores[2] - scores[1] == pytest.approx(0.15 * np.log(6) - 0.03 * 3)
-    # ... but not one 40 m away, and without the size term the nearer one wins
-    far = [views[0], views[1].model_copy(update={"distance_m": 40.0})]
-    assert controller.act(step("navigate", "Egg"), [], MapView(frontiers=far, step=1)).frontier_id == 1
-    flat = OfflineController(size_weight=0.0)
-    assert flat.act(step("navigate", "Egg"), [], MapView(frontiers=views, step=1)).frontier_id == 1
-
-
 def test_opens_a_closed_fridge_when_looking_for_an_egg(controller: OfflineController) -> None:
     views = [FrontierView(id=0, label="A", centroid_xz=(0, 0), size=60, distance_m=1.0)]
     far = MapView(known_objects=[obj("Fridge_1", 3.0, is_open=False), obj("Drawer_1", 1.0, is_open=False)],

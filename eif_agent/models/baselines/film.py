@@ -225,8 +225,7 @@ class FilmController(AtomicController):
 
     def __init__(self, *, prior: FilmPrior | None = None, open_to_search: bool = True,
                  distance_weight: float = DISTANCE_WEIGHT, **kwargs: Any) -> None:
-        # no size term: FILM scores its frontiers by the prior alone (the inherited exploration steps too)
-        super().__init__(distance_weight=distance_weight, size_weight=0.0, use_embeddings=False, **kwargs)
+        super().__init__(distance_weight=distance_weight, use_embeddings=False, **kwargs)
         self.prior = prior or FilmPrior.load()
         self.open_to_search = open_to_search
         self._looked: set[str] = set()
