@@ -40,7 +40,7 @@ from eif_agent.envs.base import Env, Observation, Pose
 from eif_agent.envs.house.catalog import Catalog, default_catalog
 from eif_agent.errors import UnknownObjectTypeError
 from eif_agent.mapping.config import MapConfig
-from eif_agent.mapping.explore import cheapest_cost, frontier_goal_points
+from eif_agent.mapping.explore import cheapest_cost, fold_frame, frontier_goal_points
 from eif_agent.mapping.frontiers import (
     Frontier,
     FrontierTracker,
@@ -62,7 +62,7 @@ from eif_agent.mapping.objects import KnownObject
 from eif_agent.mapping.poses import InteractionPose, Support, box_entry, plan_interaction
 from eif_agent.mapping.semantic_map import SemanticMap
 from eif_agent.perception.attention import RegionAttention
-from eif_agent.perception.base import FeatureExtractor, extract_observation
+from eif_agent.perception.base import FeatureExtractor
 
 #: The "format" of a trace's start record; bump it when replay-relevant fields change.
 TRACE_FORMAT = "eif-trace/1"
@@ -560,18 +560,8 @@ class AgentSession:
         return obs
 
     def _fold(self, obs: Observation) -> None:
-        """Fold one frame into the map, with features and attention weight when configured.
-
-        This is :meth:`FrontierExplorer._fold` without its log (the explorer
-        keeps it private); attention needs the plan step's targets, so a
-        session with no targets yet fuses with weight 1.
-        """
-        features, weight = None, 1.0
-        if self.extractor is not None and self.map.config.features:
-            features = extract_observation(self.extractor, obs)
-            if self.attention is not None and (self.targets or self.attention.mode in ("none", "random")):
-                _, weight = self.attention.step(features.image_feature, self.targets)
-        self.map.update(obs, features, weight, step=self.steps)
+        """Fold one frame into the map (:func:`~eif_agent.mapping.explore.fold_frame`), stamped with this step."""
+        fold_frame(self.map, obs, self.extractor, self.attention, self.targets, step=self.steps)
 
     def _confirm_openings(self, pose: Pose) -> None:
         """An open receptacle whose contents just came into view opens towards where the agent stands.

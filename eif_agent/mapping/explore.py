@@ -103,6 +103,24 @@ class ExplorationLog:
         }
 
 
+def fold_frame(semantic_map: SemanticMap, obs: Observation, extractor: FeatureExtractor | None,
+               attention: RegionAttention | None, targets: Sequence[str], *, step: int | None = None) -> None:
+    """Fold one frame into the map, with its features and attention weight where configured.
+
+    The one place a frame meets the map, for the scripted explorer and the
+    agent's session alike. Attention's ``mean``/``sum`` modes score the frame
+    against the targets, so a frame with no targets yet (a chat session
+    before its first plan step) is fused with weight 1; the ``none`` and
+    ``random`` ablations need no targets.
+    """
+    features, weight = None, 1.0
+    if extractor is not None and semantic_map.config.features:
+        features = extract_observation(extractor, obs)
+        if attention is not None and (targets or attention.mode in ("none", "random")):
+            _, weight = attention.step(features.image_feature, targets)
+    semantic_map.update(obs, features, weight, step=step)
+
+
 class FrontierExplorer:
     """Nearest-frontier exploration over an online semantic map."""
 
@@ -142,12 +160,7 @@ class FrontierExplorer:
     def _fold(self, obs: Observation) -> None:
         assert self.map is not None
         t0 = time.perf_counter()
-        features, weight = None, 1.0
-        if self.extractor is not None and self.config.features:
-            features = extract_observation(self.extractor, obs)
-            if self.attention is not None:
-                _, weight = self.attention.step(features.image_feature, self.targets)
-        self.map.update(obs, features, weight)
+        fold_frame(self.map, obs, self.extractor, self.attention, self.targets)
         self.log.map_ms.append((time.perf_counter() - t0) * 1000.0)
         self.log.path.append((obs.pose.x, obs.pose.z))
         self._pose = obs.pose
