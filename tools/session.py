@@ -291,6 +291,16 @@ def entry_face(rec: KnownObject, eye: tuple[float, float, float], seen: tuple[fl
     return (0.0 if high else 180.0) if axis == 2 else (90.0 if high else 270.0)
 
 
+#: A sight line proves the open face only if growing or shrinking the box by this much keeps it.
+FACE_MARGIN_M = 0.1
+
+
+def _grown(rec: KnownObject, d: float) -> KnownObject:
+    """``rec`` with its footprint grown by ``d`` metres on every side (shrunk for ``d`` < 0)."""
+    x0, z0, x1, z1 = rec.footprint
+    return replace(rec, footprint=(x0 - d, z0 - d, x1 + d, z1 + d))
+
+
 def side_free_fraction(m: SemanticMap, fp: tuple[float, float, float, float], yaw: float,
                        near: float = 0.2, far: float = 0.8) -> float:
     """How open one side of a footprint looks: the share of seen free floor in a band
@@ -409,6 +419,7 @@ class AgentSession:
     catalog: Catalog = field(default_factory=default_catalog)
     openings: dict[str, float] = field(default_factory=dict)  # opened objectId -> yaw of its open face
     openings_seen: set[str] = field(default_factory=set)  # openings confirmed by seeing the contents
+    faces_tried: dict[str, set[float]] = field(default_factory=dict)  # guessed faces that hid the contents
     frontier_attempts: dict[int, int] = field(default_factory=dict)
     frontier_walks: list[tuple[float, float]] = field(default_factory=list)  # centroids walked to, in order
     blind_spots: dict[str, list[Point]] = field(default_factory=dict)  # objectId -> poses it did not show from
@@ -585,9 +596,17 @@ class AgentSession:
         in this frame).
         """
         eye = (pose.x, self.obs.intrinsics.camera_height, pose.z)
-        faces = [entry_face(rec, eye, (o.centroid[0], (o.y_range[0] + o.y_range[1]) / 2, o.centroid[1]))
-                 for o in self.seen_inside(rec.object_id)]
-        faces = [f for f in faces if f is not None]
+        faces, grazing = [], 0
+        for o in self.seen_inside(rec.object_id):
+            seen = (o.centroid[0], (o.y_range[0] + o.y_range[1]) / 2, o.centroid[1])
+            inner, outer = (entry_face(_grown(rec, -FACE_MARGIN_M), eye, seen),
+                            entry_face(_grown(rec, FACE_MARGIN_M), eye, seen))
+            if inner != outer:
+                grazing += 1  # a line along a face: a few cm of footprint error decide which it enters
+            elif inner is not None:
+                faces.append(inner)
+        if grazing and not faces:
+            return  # no evidence of the face yet: keep the guess, and let a clearer view confirm it
         if faces:
             self.openings[rec.object_id] = Counter(faces).most_common(1)[0][0]
         elif rec.object_id not in self.openings_seen:  # a confirmed face is not undone by a guess
@@ -791,6 +810,7 @@ class AgentSession:
             if ok:
                 why = "arrived but it is not in view"
                 self.blind_spots.setdefault(obj.object_id, []).append((self.pose.x, self.pose.z))
+                self._next_face_guess(obj)
         res = self._nav_result(start, False, why, handle, obj.object_id)
         hint = {
             "no interaction pose": "no spot on the seen floor shows it within reach: look_around, explore "
@@ -943,6 +963,29 @@ class AgentSession:
                 return self.inside(rec.object_id)
         self.openings[rec.object_id] = candidates[0]
         return self.inside(rec.object_id)
+
+    def _next_face_guess(self, obj: KnownObject) -> None:
+        """``obj`` did not show from a pose chosen through its receptacle's *guessed* open face: guess the next.
+
+        The guess (:meth:`look_inside`, or a grazing sight line) can be wrong,
+        and every pose search through a wrong face walks to the same blind
+        spot (short_dev 118 walked to one nine times). A confirmed face is kept.
+        """
+        rid = obj.receptacle_id
+        if rid is None or rid in self.openings_seen or rid not in self.openings:
+            return
+        rec = self.known(rid)
+        if rec is None:
+            return
+        tried = self.faces_tried.setdefault(rid, set())
+        tried.add(self.openings[rid])
+        guess = self.openings[rid]
+        for yaw in [y for y in self.opening_candidates(rec) if y not in tried]:
+            self.openings[rid] = yaw
+            if self.interaction_pose(obj) is not None:
+                return  # the next likeliest face that offers a pose at all
+            tried.add(yaw)
+        self.openings[rid] = guess  # no other face offers one: keep the guess
 
     def _failure_hint(self, kind: str, obj: KnownObject, error: str) -> str:
         """A next step for the model from the environment's failure message."""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -304,6 +305,23 @@ def test_seeing_inside_an_open_receptacle_confirms_its_open_face() -> None:
     s.step("RotateRight")
     s.step("RotateLeft")
     assert fridge.object_id in s.openings_seen and s.openings[fridge.object_id] == here
+
+
+def test_a_grazing_sight_line_confirms_no_face(monkeypatch: pytest.MonkeyPatch) -> None:
+    """short_dev 118: a cloth at the front edge of an open toilet (open to -z), seen from 5.5 m to the
+    west along that face, 'entered' through -x; a few cm of footprint decide that, so it proves nothing."""
+    from .conftest import FRIDGE_SEED
+
+    s, _ = make_session(FRIDGE_SEED)
+    toilet = _known("Toilet|1", (7.67, 3.78, 8.64, 4.3), (0.0, 0.99))
+    cloth = replace(_known("Cloth|1", (8.39, 3.81, 8.546, 3.836), (0.05, 0.07), receptacle="Toilet|1"),
+                    centroid=(8.468, 3.823))
+    monkeypatch.setattr(s, "seen_inside", lambda rid: [cloth])
+    s.openings["Toilet|1"] = 270.0
+    s._confirm_opening(toilet, Pose(3.0, 3.5, 90.0, 60.0))
+    assert "Toilet|1" not in s.openings_seen and s.openings["Toilet|1"] == 270.0  # the guess stands, unconfirmed
+    s._confirm_opening(toilet, Pose(8.4, 2.5, 0.0, 60.0))  # from the south, through the open side
+    assert "Toilet|1" in s.openings_seen and s.openings["Toilet|1"] == 180.0
 
 
 def test_opening_what_is_already_open_counts_as_found_open() -> None:
