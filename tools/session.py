@@ -596,13 +596,13 @@ class AgentSession:
         in this frame).
         """
         eye = (pose.x, self.obs.intrinsics.camera_height, pose.z)
-        faces, grazing = [], 0
+        shrunk, grown = _grown(rec, -FACE_MARGIN_M), _grown(rec, FACE_MARGIN_M)
+        faces, grazing = [], False
         for o in self.seen_inside(rec.object_id):
             seen = (o.centroid[0], (o.y_range[0] + o.y_range[1]) / 2, o.centroid[1])
-            inner, outer = (entry_face(_grown(rec, -FACE_MARGIN_M), eye, seen),
-                            entry_face(_grown(rec, FACE_MARGIN_M), eye, seen))
+            inner, outer = entry_face(shrunk, eye, seen), entry_face(grown, eye, seen)
             if inner != outer:
-                grazing += 1  # a line along a face: a few cm of footprint error decide which it enters
+                grazing = True  # a line along a face: a few cm of footprint error decide which it enters
             elif inner is not None:
                 faces.append(inner)
         if grazing and not faces:

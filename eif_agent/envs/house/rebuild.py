@@ -80,10 +80,14 @@ class Raster:
         b = max(math.ceil((hi - origin) / self.res - 1e-6), a + 1)
         return slice(min(max(a, 0), n), min(max(b, 0), n))
 
+    def cells(self, box: Box) -> tuple[slice, slice]:
+        """The (rows, columns) of every cell the box overlaps, clipped to the raster."""
+        x0, z0, x1, z1 = box
+        return self._span(z0, z1, self.oz, self.nz), self._span(x0, x1, self.ox, self.nx)
+
     def box_mask(self, mask: np.ndarray, box: Box) -> None:
         """Set every cell the box overlaps (so an object is never inside a wall box)."""
-        x0, z0, x1, z1 = box
-        mask[self._span(z0, z1, self.oz, self.nz), self._span(x0, x1, self.ox, self.nx)] = True
+        mask[self.cells(box)] = True
 
     def free_floor(self, points: np.ndarray, half: float = FREE_HALF) -> np.ndarray:
         """The union of the squares of half-width ``half`` around ``points`` (N x 2, x z)."""
@@ -222,9 +226,8 @@ def front_clearance(raster: Raster, free: np.ndarray, fronts: list[tuple[Box, fl
     opens a wall the container merely backs onto.
     """
     clear = np.zeros_like(free)
-    for (x0, z0, x1, z1), facing in fronts:
-        sx0, sz0, sx1, sz1 = front_strip((x0, z0, x1, z1), facing, depth)
-        rows, cols = raster._span(sz0, sz1, raster.oz, raster.nz), raster._span(sx0, sx1, raster.ox, raster.nx)
+    for footprint, facing in fronts:
+        rows, cols = raster.cells(front_strip(footprint, facing, depth))
         sub = free[rows, cols]
         if not sub.size:
             continue
