@@ -268,6 +268,27 @@ def opening_towards(rec: KnownObject, pose: Pose) -> float:
     return float(int(round(yaw / 90.0)) % 4 * 90)
 
 
+#: A seen footprint thinner than this (m) along an axis shows one face of the object, not its body.
+THIN_FOOTPRINT_M = 0.15
+
+
+def solid_footprint(fp: tuple[float, float, float, float], pose: Pose,
+                    depth: float) -> tuple[float, float, float, float]:
+    """``fp`` with each axis thinner than :data:`THIN_FOOTPRINT_M` deepened to ``depth``, away from the viewer.
+
+    Why: seen from its side, a fridge is one face on the map, a box of no
+    depth, and no pose looks in through its other faces (they have no
+    width), so the look inside never walks round to the real door. The body
+    lies behind the face the agent saw, so the box grows away from the agent.
+    """
+    x0, z0, x1, z1 = fp
+    if x1 - x0 < THIN_FOOTPRINT_M:
+        x0, x1 = (x0, x0 + depth) if pose.x <= (x0 + x1) / 2 else (x1 - depth, x1)
+    if z1 - z0 < THIN_FOOTPRINT_M:
+        z0, z1 = (z0, z0 + depth) if pose.z <= (z0 + z1) / 2 else (z1 - depth, z1)
+    return (x0, z0, x1, z1)
+
+
 def entry_face(rec: KnownObject, eye: tuple[float, float, float], seen: tuple[float, float, float]) -> float | None:
     """The side (cardinal yaw) through which the sight line ``eye`` → ``seen`` enters the receptacle's box.
 
@@ -934,6 +955,10 @@ class AgentSession:
         again, for at most ``max_walks`` candidate faces. The face that showed
         the contents (or the likeliest one) is kept in :attr:`openings`.
         """
+        spec = self.catalog.get(rec.object_type) if rec.object_type in self.catalog else None
+        depth = min(spec.size[0], spec.size[2]) if spec is not None else THIN_FOOTPRINT_M
+        viewer = self.pose  # the face on the map is the one seen from here: the body lies beyond it
+        rec = replace(rec, footprint=solid_footprint(rec.footprint, viewer, depth))
         here = opening_towards(rec, self.pose)
         candidates = self.opening_candidates(rec) or [here]
         self.sweep()
@@ -945,7 +970,8 @@ class AgentSession:
             return self.inside(rec.object_id)
         intr = self.obs.intrinsics
         for yaw in [y for y in candidates if y != here][:max_walks]:
-            rec = self.known(rec.object_id) or rec
+            fresh = self.known(rec.object_id) or rec
+            rec = replace(fresh, footprint=solid_footprint(fresh.footprint, viewer, depth))
             plan = plan_interaction(
                 rec.footprint, rec.y_range, self.navgrid("optimistic"), self.map.occupancy, self.map.grid,
                 self.pose, reach=self.reach, camera_height=intr.camera_height, hfov=intr.hfov_deg,
