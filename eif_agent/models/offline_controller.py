@@ -64,6 +64,10 @@ STATE_RETRIES = 2
 #: Failed walks to (or openings of) a search candidate, or walks to a frontier, after which the
 #: search stops proposing it: the map offers no pose to reach it, so asking again only loops.
 FAIL_LIMIT = 2
+#: A seen, unopened receptacle that *can* hold the target (not one that usually does) is opened before
+#: exploring on when it is this near (m, to its footprint): looking costs a few actions from here, and
+#: a pot left in the fridge is otherwise checked only once the whole house is explored.
+NEARBY_OPEN_M = 1.5
 _STATE_ACTIONS = frozenset({"open", "close", "toggle_on", "toggle_off"})
 
 SubAction = tuple[str, str | None]
@@ -372,24 +376,26 @@ class OfflineController:
         """Find an unseen target: open where it is usually kept, else explore the best frontier."""
         box = self.hidden_in(target, alternatives, view)
         if box is not None:
-            why = f"{target} is not on the map; a {box.object_type} often keeps one"
-            if view.reachable(box.handle, self.reach_m):
-                return Action(kind="open", target=box.handle, reason=why)
-            return Action(kind="navigate", target=box.handle, reason=why + "; walk to it first")
+            return self._look_in(box, f"{target} is not on the map; a {box.object_type} often keeps one", view)
+        box = self.hidden_in(target, alternatives, view, usual=False)
+        if box is not None and box.distance_m <= NEARBY_OPEN_M:
+            why = f"{target} is not on the map; a {box.object_type} can hold one and it is at hand"
+            return self._look_in(box, why, view)
         explore = self._explore(target, alternatives, frontiers, view, why=f"{target} is not on the map")
         if explore is not None:
             return explore
-        box = self.hidden_in(target, alternatives, view, usual=False)
         if box is not None:
             why = f"{target} is not on the map and nothing is left to explore; a {box.object_type} can hold one"
-            if view.reachable(box.handle, self.reach_m):
-                return Action(kind="open", target=box.handle, reason=why)
-            return Action(kind="navigate", target=box.handle, reason=why + "; walk to it first")
+            return self._look_in(box, why, view)
         doors = [o for o in view.of_type("Doorway") if o.handle not in view.opened and o.handle not in view.searched
                  and not self._given_up(("navigate", o.handle), ("open", o.handle))]
         if doors:  # a closed door hides the rest of the house: no frontier shows behind it
             why = f"{target} is not on the map and nothing is left to explore; {doors[0].handle} may lead on"
-            if view.reachable(doors[0].handle, self.reach_m):
-                return Action(kind="open", target=doors[0].handle, reason=why)
-            return Action(kind="navigate", target=doors[0].handle, reason=why + "; walk to it first")
+            return self._look_in(doors[0], why, view)
         return Action(kind="done", reason=f"no {target} on the map, nothing left to open or explore")
+
+    def _look_in(self, box: KnownObjectView, why: str, view: MapView) -> Action:
+        """Open ``box`` if it is in reach, else walk to it first."""
+        if view.reachable(box.handle, self.reach_m):
+            return Action(kind="open", target=box.handle, reason=why)
+        return Action(kind="navigate", target=box.handle, reason=why + "; walk to it first")

@@ -193,6 +193,18 @@ def test_last_resort_looks_in_any_receptacle_that_can_hold_it(controller: Offlin
     assert (act.kind, act.target) == ("open", "Microwave_1") and "can hold" in act.reason
 
 
+def test_a_receptacle_that_can_hold_it_is_opened_first_when_at_hand(controller: OfflineController) -> None:
+    """val_long_large_s3:26: the pot was in the fridge beside the cabinets searched, and it was opened
+    only after the whole house was explored, which 1000 steps did not reach."""
+    views = [FrontierView(id=0, label="A", centroid_xz=(0, 0), size=60, distance_m=4.0)]
+    near = MapView(known_objects=[obj("Microwave_1", 1.2, is_open=False)], frontiers=views, step=5)
+    act = controller.act(step("navigate", "Cup"), [], near)
+    assert (act.kind, act.target) == ("open", "Microwave_1") and "at hand" in act.reason
+    far = MapView(known_objects=[obj("Microwave_1", 3.0, is_open=False)], frontiers=views, step=6)
+    act = OfflineController(embedder=controller.embedder).act(step("navigate", "Cup"), [], far)
+    assert (act.kind, act.frontier_id) == ("explore", 0)  # across the room, exploring on comes first
+
+
 def test_reports_what_it_gave_up_on(controller: OfflineController) -> None:
     s = step("put", "Cup_1", "Dresser_1")
     mv = MapView(known_objects=[obj("Dresser_1", 0.5)], held="Cup_1")

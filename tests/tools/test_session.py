@@ -20,6 +20,7 @@ from eif_agent.tools.session import (
     json_safe,
     redact,
     side_free_fraction,
+    solid_footprint,
 )
 
 from .conftest import make_session
@@ -322,6 +323,43 @@ def test_a_grazing_sight_line_confirms_no_face(monkeypatch: pytest.MonkeyPatch) 
     assert "Toilet|1" not in s.openings_seen and s.openings["Toilet|1"] == 270.0  # the guess stands, unconfirmed
     s._confirm_opening(toilet, Pose(8.4, 2.5, 0.0, 60.0))  # from the south, through the open side
     assert "Toilet|1" in s.openings_seen and s.openings["Toilet|1"] == 180.0
+
+
+def test_solid_footprint_deepens_a_seen_face_away_from_the_viewer() -> None:
+    south = Pose(2.75, 9.25, 0.0, 30.0)
+    assert solid_footprint((2.41, 10.05, 3.19, 10.05), south, 0.7) == pytest.approx((2.41, 10.05, 3.19, 10.75))
+    north = Pose(2.75, 12.0, 180.0, 30.0)
+    assert solid_footprint((2.41, 10.05, 3.19, 10.1), north, 0.7) == pytest.approx((2.41, 9.4, 3.19, 10.1))
+    whole = (2.41, 10.05, 3.19, 11.13)
+    assert solid_footprint(whole, south, 0.7) == whole  # a body already seen keeps its box
+
+
+def test_a_fridge_seen_from_its_side_is_looked_into_through_its_other_faces(monkeypatch: pytest.MonkeyPatch) -> None:
+    """val_long_large_s3:9: all the map had of the fridge was its south side, a box of no depth, so no
+    pose looked in through its west door and the egg on its floor stayed hidden for 1000 steps."""
+    import eif_agent.tools.session as session_module
+
+    from .conftest import FRIDGE_SEED
+
+    s, _ = make_session(FRIDGE_SEED)
+    fridge = _known("Fridge|1", (2.41, 10.05, 3.19, 10.05), (0.0, 1.98))
+    supports = []
+
+    def no_pose(*args, support, **kwargs):  # type: ignore[no-untyped-def]
+        supports.append(support)
+        return None
+
+    monkeypatch.setattr(session_module, "plan_interaction", no_pose)
+    monkeypatch.setattr(type(s), "pose", property(lambda self: Pose(2.75, 9.25, 0.0, 30.0)))
+    monkeypatch.setattr(s, "sweep", lambda: None)
+    monkeypatch.setattr(s, "seen_inside", lambda rid: [])
+    monkeypatch.setattr(s, "known", lambda oid: fridge)
+    monkeypatch.setattr(s, "opening_candidates", lambda rec: [180.0, 90.0, 270.0])
+    s.look_inside(fridge)
+    assert [sup.opening for sup in supports] == [90.0, 270.0]
+    for sup in supports:  # the body lies north of the face seen, as deep as the catalog's fridge
+        x0, z0, x1, z1 = sup.footprint
+        assert (x0, x1, z0) == pytest.approx((2.41, 3.19, 10.05)) and z1 - z0 > 0.5
 
 
 def test_opening_what_is_already_open_counts_as_found_open() -> None:
