@@ -374,13 +374,13 @@ class OfflineController:
 
     def _search(self, target: str, alternatives: Sequence[str], frontiers: Sequence[Any], view: MapView) -> Action:
         """Find an unseen target: open where it is usually kept, else explore the best frontier."""
-        box = self.hidden_in(target, alternatives, view)
-        if box is not None:
-            return self._look_in(box, f"{target} is not on the map; a {box.object_type} often keeps one", view)
+        usual = self.hidden_in(target, alternatives, view)
         box = self.hidden_in(target, alternatives, view, usual=False)
-        if box is not None and box.distance_m <= NEARBY_OPEN_M:
+        if box is not None and box.distance_m <= NEARBY_OPEN_M and (usual is None or box.handle != usual.handle):
             why = f"{target} is not on the map; a {box.object_type} can hold one and it is at hand"
             return self._look_in(box, why, view)
+        if usual is not None:
+            return self._look_in(usual, f"{target} is not on the map; a {usual.object_type} often keeps one", view)
         explore = self._explore(target, alternatives, frontiers, view, why=f"{target} is not on the map")
         if explore is not None:
             return explore
