@@ -816,6 +816,9 @@ class AgentSession:
                                hint="look_around or explore (list_frontiers) to find it")
         handle = obj.handle
         start = self._mark()
+        if obj.object_id in self.in_view() and footprint_distance(obj, self.pose.x, self.pose.z) <= self.reach:
+            # in the frame and in reach already: any walk could only lose it (a cloth just seen in a toilet)
+            return self._nav_result(start, True, "arrived", handle, obj.object_id)
         why = "no interaction pose"
         for _ in range(POSE_ATTEMPTS):
             obj = self.known(obj.object_id) or obj

@@ -15,9 +15,11 @@ stay there". This backend decides the same thing by rule:
   receptacle opens it first and closes it after (as ALFRED's expert does:
   a fridge chills what it holds only once closed).
 - **Target not on the map**: first look inside a seen, never-opened
-  receptacle that usually keeps that kind of thing (catalog ``receives`` ∩
-  :data:`~eif_agent.models.commonsense.STORAGE`: an Egg in the Fridge, a
-  Fork in a Drawer), else explore the frontier with the best
+  receptacle that *can* hold it and is at hand (within
+  :data:`NEARBY_OPEN_M`: a pot left in the fridge beside the cabinets being
+  searched), then in the nearest one that usually keeps that kind of thing
+  (catalog ``receives`` ∩ :data:`~eif_agent.models.commonsense.STORAGE`: an
+  Egg in the Fridge, a Fork in a Drawer), else explore the frontier with the best
   ``relevance − DISTANCE_WEIGHT · distance_m``, where relevance is the
   cosine between the frontier's mean map token and the target's text
   embedding in context (:meth:`OfflineController.query_vectors`; the map's
@@ -64,9 +66,9 @@ STATE_RETRIES = 2
 #: Failed walks to (or openings of) a search candidate, or walks to a frontier, after which the
 #: search stops proposing it: the map offers no pose to reach it, so asking again only loops.
 FAIL_LIMIT = 2
-#: A seen, unopened receptacle that *can* hold the target (not one that usually does) is opened before
-#: exploring on when it is this near (m, to its footprint): looking costs a few actions from here, and
-#: a pot left in the fridge is otherwise checked only once the whole house is explored.
+#: A seen, unopened receptacle that *can* hold the target (not only one that usually does) is opened
+#: first when it is this near (m, to its footprint): looking costs a few actions from here, and a pot
+#: left in the fridge was otherwise checked only once the whole house was explored.
 NEARBY_OPEN_M = 1.5
 _STATE_ACTIONS = frozenset({"open", "close", "toggle_on", "toggle_off"})
 

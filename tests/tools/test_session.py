@@ -16,6 +16,7 @@ from eif_agent.tools.session import (
     JsonlTrace,
     SessionError,
     entry_face,
+    footprint_distance,
     infer_support,
     json_safe,
     redact,
@@ -154,6 +155,21 @@ def test_navigate_to_object_ends_facing_it_in_reach() -> None:
     with pytest.raises(SessionError) as e:
         s.navigate_to_object("Unicorn_1")
     assert e.value.kind == "unknown_object"
+
+
+def test_navigate_to_an_object_in_view_and_in_reach_stays_put() -> None:
+    """short_dev 45: a cloth just seen in an open toilet was in reach, and the walk to its 'better' pose
+    lost it from view three times; the agent then gave the cloth up."""
+    s, _ = make_session()
+    s.look_around()
+    sofa = s.map.find("Sofa")[0]
+    s.navigate_to_object(sofa.handle)
+    s.step("MoveBack")  # off the planned pose, the sofa still in the frame and in reach
+    sofa = s.known(sofa.object_id)
+    assert sofa.object_id in s.in_view() and footprint_distance(sofa, s.pose.x, s.pose.z) <= s.reach
+    pose, steps = s.pose, s.steps
+    res = s.navigate_to_object(sofa.handle)
+    assert res.ok and res.in_view and (s.pose, s.steps) == (pose, steps)
 
 
 def test_interact_checks_what_the_agent_knows_first() -> None:
