@@ -408,6 +408,15 @@ def _is_receptacle(catalog: Catalog, object_type: str) -> bool:
         return True
 
 
+def _is_openable_receptacle(catalog: Catalog, object_type: str) -> bool:
+    """Whether this class holds things behind a door (Fridge, Microwave, Cabinet; unknown classes: no)."""
+    try:
+        spec = catalog.get(object_type)
+    except UnknownObjectTypeError:
+        return False
+    return bool(spec.receptacle and spec.openable)
+
+
 # ----------------------------------------------------------------------------- the session
 @dataclass(eq=False)
 class AgentSession:
@@ -816,8 +825,10 @@ class AgentSession:
                                hint="look_around or explore (list_frontiers) to find it")
         handle = obj.handle
         start = self._mark()
-        if obj.object_id in self.in_view() and footprint_distance(obj, self.pose.x, self.pose.z) <= self.reach:
-            # in the frame and in reach already: any walk could only lose it (a cloth just seen in a toilet)
+        if obj.object_id in self.in_view() and footprint_distance(obj, self.pose.x, self.pose.z) <= self.reach \
+                and not _is_openable_receptacle(self.catalog, obj.object_type):
+            # in the frame and in reach already: a walk could only lose it (a cloth just seen in a toilet).
+            # Not a fridge or microwave: its pose faces the door, through which the agent puts and takes
             return self._nav_result(start, True, "arrived", handle, obj.object_id)
         why = "no interaction pose"
         for _ in range(POSE_ATTEMPTS):
