@@ -375,7 +375,7 @@ class OfflineController:
         return Action(kind="explore", frontier_id=best, reason=f"{why}; frontier {best} scores {scores[best]:.3f}")
 
     def _search(self, target: str, alternatives: Sequence[str], frontiers: Sequence[Any], view: MapView) -> Action:
-        """Find an unseen target: open where it is usually kept, else explore the best frontier."""
+        """Find an unseen target: open what can hold it at hand, else where it is usually kept, else explore."""
         usual = self.hidden_in(target, alternatives, view)
         box = self.hidden_in(target, alternatives, view, usual=False)
         if box is not None and box.distance_m <= NEARBY_OPEN_M and (usual is None or box.handle != usual.handle):
