@@ -58,7 +58,7 @@ from eif_agent.mapping.navigation import (
     path_cost_field,
     walk_plan,
 )
-from eif_agent.mapping.objects import KnownObject
+from eif_agent.mapping.objects import OPENABLE_RECEPTACLES, KnownObject
 from eif_agent.mapping.poses import InteractionPose, Support, box_entry, plan_interaction
 from eif_agent.mapping.semantic_map import SemanticMap
 from eif_agent.perception.attention import RegionAttention
@@ -406,15 +406,6 @@ def _is_receptacle(catalog: Catalog, object_type: str) -> bool:
         return catalog.get(object_type).receptacle
     except UnknownObjectTypeError:
         return True
-
-
-def _is_openable_receptacle(catalog: Catalog, object_type: str) -> bool:
-    """Whether this class holds things behind a door (Fridge, Microwave, Cabinet; unknown classes: no)."""
-    try:
-        spec = catalog.get(object_type)
-    except UnknownObjectTypeError:
-        return False
-    return bool(spec.receptacle and spec.openable)
 
 
 # ----------------------------------------------------------------------------- the session
@@ -826,7 +817,7 @@ class AgentSession:
         handle = obj.handle
         start = self._mark()
         if obj.object_id in self.in_view() and footprint_distance(obj, self.pose.x, self.pose.z) <= self.reach \
-                and not _is_openable_receptacle(self.catalog, obj.object_type):
+                and obj.object_type not in OPENABLE_RECEPTACLES:
             # in the frame and in reach already: a walk could only lose it (a cloth just seen in a toilet).
             # Not a fridge or microwave: its pose faces the door, through which the agent puts and takes
             return self._nav_result(start, True, "arrived", handle, obj.object_id)
