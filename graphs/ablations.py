@@ -19,10 +19,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from functools import partial
 from typing import Any, Literal
 
 from eif_agent.errors import InvalidArgumentError
 from eif_agent.graphs.builder import AgentSpec
+from eif_agent.graphs.context import OracleSighting
 
 AttentionMode = Literal["mean", "sum", "none", "random"]
 
@@ -74,8 +76,17 @@ def get_ablation(name: str | None) -> Ablation:
     return ABLATIONS[key]
 
 
-def oracle_locator(env: Any) -> Callable[[list[str]], list[tuple[float, float]]]:
-    """The ``AgentContext.oracle`` for ground-truth exploration: true positions from the simulator."""
-    from eif_agent.envs.house.oracle import class_positions
+def oracle_locator(env: Any) -> Callable[[list[str]], list[OracleSighting]]:
+    """The ``AgentContext.oracle`` for ground-truth exploration: true positions from the simulator,
+    each with the pose that sees it (:func:`~eif_agent.envs.house.oracle.view_pose`), searched only
+    for the sighting the agent walks to (it costs renders)."""
+    from eif_agent.envs.house.oracle import class_objects, view_pose
 
-    return lambda classes: class_positions(env, classes)
+    def view(object_id: str) -> tuple[float, float, float, float] | None:
+        pose = view_pose(env, object_id)
+        return None if pose is None else (pose.x, pose.z, pose.yaw, pose.horizon)
+
+    def locate(classes: list[str]) -> list[OracleSighting]:
+        return [OracleSighting(o.x, o.z, partial(view, o.object_id)) for o in class_objects(env, classes)]
+
+    return locate

@@ -25,12 +25,15 @@ from langgraph.graph import END, START, StateGraph
 from langgraph.runtime import Runtime
 from langgraph.types import Command
 
-from eif_agent.graphs.context import AgentContext
+from eif_agent.graphs.context import AgentContext, OracleSighting
 from eif_agent.graphs.state import AgentState, InputState
 from eif_agent.models.base import Action, MapView, PlanStep, handle_class, is_handle
 from eif_agent.tools.session import SessionError
 
 REPLAN_ON = frozenset({"unknown_object", "ambiguous", "no_pose", "unreachable"})
+#: "GT Exp." walks to the map's floor within this of the pose that sees the true object (the lattice's
+#: own point and its four neighbours): the agent's map may not have that very point as free floor.
+ORACLE_VIEW_RADIUS_M = 0.26
 MAX_STUCK = 2  # re-plans in a row for a step whose object cannot be found, before giving up
 
 
@@ -124,18 +127,28 @@ def _explore_ablation(spec: AgentSpec, step: PlanStep, action: Action, frontiers
     return action
 
 
-def _oracle_target(ctx: AgentContext, classes: str, visited: list[list[float]]) -> tuple[float, float]:
-    """The nearest true location of the classes not yet walked to ("GT Exp."); ``visited`` is graph state."""
+def _oracle_target(ctx: AgentContext, classes: str, visited: list[list[float]]) -> OracleSighting:
+    """The nearest true object of the classes not yet walked to ("GT Exp."); ``visited`` is graph state."""
     if ctx.oracle is None:
         raise SessionError("ground-truth exploration needs AgentContext.oracle", kind="bad_argument",
                            hint="build the context with eif_agent.graphs.ablations.oracle_locator(env)")
     done = {(round(x, 2), round(z, 2)) for x, z in visited}
-    points = [p for p in ctx.oracle(classes.split(",")) if (round(p[0], 2), round(p[1], 2)) not in done]
-    if not points:
+    found = [s if isinstance(s, OracleSighting) else OracleSighting(float(s[0]), float(s[1]))
+             for s in ctx.oracle(classes.split(","))]
+    left = [s for s in found if (round(s.x, 2), round(s.z, 2)) not in done]
+    if not left:
         raise SessionError(f"no {classes} left to visit", kind="unknown_object", hint="substitute or stop")
     pose = ctx.session.pose
-    x, z = min(points, key=lambda p: math.hypot(p[0] - pose.x, p[1] - pose.z))
-    return round(x, 2), round(z, 2)
+    return min(left, key=lambda s: math.hypot(s.x - pose.x, s.z - pose.z))
+
+
+def _oracle_walk(session: Any, sighting: OracleSighting) -> Any:
+    """Walk to where the true object is seen and face it; without such a pose, near it and look around."""
+    view = sighting.view()
+    if view is None:
+        return session.navigate_to_point(round(sighting.x, 2), round(sighting.z, 2), radius_m=1.25)
+    x, z, yaw, horizon = view
+    return session.navigate_to_point(round(x, 2), round(z, 2), radius_m=ORACLE_VIEW_RADIUS_M, face=(yaw, horizon))
 
 
 def build_agent(spec: AgentSpec | None = None, *, checkpointer: Any = None) -> Any:
@@ -193,9 +206,10 @@ def build_agent(spec: AgentSpec | None = None, *, checkpointer: Any = None) -> A
                 result: dict[str, Any] = {"ok": True, "text": action.reason, "kind": "done"}
             elif action.kind == "explore" and action.frontier_id is None:
                 visited = state.get("oracle_visited", [])
-                x, z = _oracle_target(runtime.context, str(action.target or ""), visited)
-                update["oracle_visited"] = [*visited, [x, z]]  # visited even if the walk fails
-                r = session.navigate_to_point(x, z, radius_m=1.25)
+                sighting = _oracle_target(runtime.context, str(action.target or ""), visited)
+                # visited even if the walk fails
+                update["oracle_visited"] = [*visited, [round(sighting.x, 2), round(sighting.z, 2)]]
+                r = _oracle_walk(session, sighting)
                 result = {"ok": r.ok, "text": r.reason, "kind": "explore"}
             elif action.kind == "explore":
                 r = session.navigate_to_frontier(int(action.frontier_id))

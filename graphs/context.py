@@ -6,7 +6,7 @@ nodes read it from ``runtime.context``. It is not checkpointed.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -25,6 +25,19 @@ class Limits:
     max_controller_calls: int = 300
 
 
+@dataclass(frozen=True)
+class OracleSighting:
+    """One true object for the "GT Exp." ablation: where it is, and a pose that sees it.
+
+    ``view`` gives (x, z, yaw, horizon), or None where no pose shows it; it is
+    called only for the sighting the agent walks to, since the search renders.
+    """
+
+    x: float
+    z: float
+    view: Callable[[], tuple[float, float, float, float] | None] = field(default=lambda: None, compare=False)
+
+
 @dataclass
 class AgentContext:
     """``session``: an :class:`eif_agent.tools.session.AgentSession`; ``planner`` / ``controller``:
@@ -35,5 +48,5 @@ class AgentContext:
     controller: Any
     limits: Limits = field(default_factory=Limits)
     seed: int = 0  # for the random ablations (random frontier, random mapped object)
-    oracle: Callable[[list[str]], list[tuple[float, float]]] | None = None
-    """Ground-truth (x, z) of every object of the given classes: only for the "GT Exp." ablation."""
+    oracle: Callable[[list[str]], Sequence[OracleSighting | tuple[float, float]]] | None = None
+    """Every true object of the given classes, as a sighting or a bare (x, z): only for "GT Exp."."""

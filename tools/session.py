@@ -741,16 +741,25 @@ class AgentSession:
                 hint="call list_frontiers again: the map has changed", details=res.to_dict())
         return res
 
-    def navigate_to_point(self, x: float, z: float, radius_m: float = 1.0, look_around: bool = True) -> NavResult:
+    def navigate_to_point(self, x: float, z: float, radius_m: float = 1.0, look_around: bool = True,
+                          face: tuple[float, float] | None = None) -> NavResult:
         """Walk to the map's passable points within ``radius_m`` of a world point, then look around.
 
         Why: the oracle-exploration ablation (and a user's own explorer) names
-        *where* to look rather than a frontier; the walk is the same.
+        *where* to look rather than a frontier; the walk is the same. ``face``
+        (yaw, horizon) ends the walk facing that way instead of looking
+        around: a caller who knows what the point shows (the oracle) turns to it.
         """
         ng = self.navgrid()
         pts = ng.points(ng.walkable())
         near = pts[np.hypot(pts[:, 0] - x, pts[:, 1] - z) <= radius_m] if len(pts) else pts
-        res, ok, why = self._walk_and_look(near, look_around, f"point ({x:.2f}, {z:.2f})")
+        target = f"point ({x:.2f}, {z:.2f})"
+        if face is None:
+            res, ok, why = self._walk_and_look(near, look_around, target)
+        else:
+            start = self._mark()
+            ok, why = self._walk(near, final_yaw=face[0], final_horizon=face[1])
+            res = self._nav_result(start, ok, "arrived" if ok else why, target)
         if not ok:
             raise SessionError(f"could not reach ({x:.2f}, {z:.2f}): {why}", kind="unreachable",
                                hint="try another place", details=res.to_dict())

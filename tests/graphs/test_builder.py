@@ -241,8 +241,8 @@ class WithFrontiers(FakeSession):
     def frontiers(self) -> list[Any]:
         return [FrontierStub(i) for i in (3, 5, 8)]
 
-    def navigate_to_point(self, x: float, z: float, radius_m: float = 1.0) -> Any:
-        self.calls.append(f"point {x},{z}")
+    def navigate_to_point(self, x: float, z: float, radius_m: float = 1.0, face: Any = None) -> Any:
+        self.calls.append(f"point {x},{z}" + ("" if face is None else f" facing {face[0]:g},{face[1]:g}"))
         self.steps += 1
         return type("R", (), {"ok": True, "reason": "arrived"})()
 
@@ -267,6 +267,17 @@ def test_exploration_ablations_rewrite_the_explore_decision() -> None:
     out = run_spec(AgentSpec(gt_exploration=True), oracle, ScriptedPlanner(one_step),
                    ScriptedController(list(explore_then_done)), oracle=lambda classes: [(2.0, 3.0)] if "Mug" in classes else [])
     assert "point 2.0,3.0" in oracle.calls and out["status"] == "done"
+
+
+def test_ground_truth_exploration_stands_where_the_true_object_is_seen() -> None:
+    from eif_agent.graphs.context import OracleSighting
+
+    explore_then_done = [Action(kind="explore", frontier_id=3), Action(kind="done", reason="x", completes_step=True)]
+    session = WithFrontiers()
+    seen_from = OracleSighting(2.0, 3.0, view=lambda: (1.25, 3.0, 90.0, 30.0))
+    run_spec(AgentSpec(gt_exploration=True), session, ScriptedPlanner([STEPS[0]]),
+             ScriptedController(list(explore_then_done)), oracle=lambda classes: [seen_from])
+    assert "point 1.25,3.0 facing 90,30" in session.calls  # not "near (2, 3)", with its back to it
 
 
 def test_nodes_write_trace_records() -> None:

@@ -13,6 +13,7 @@ import math
 from eif_agent.envs.base import Observation, Pose
 from eif_agent.envs.house.catalog import as_basin
 from eif_agent.envs.house.env import HouseEnv
+from eif_agent.envs.house.scene import SceneObject
 
 HORIZONS = (30.0, 0.0, 60.0, -30.0)
 
@@ -46,6 +47,26 @@ def find_interaction_pose(env: HouseEnv, object_id: str, max_candidates: int = 4
     finally:
         env.pose = saved
         env._render()
+
+
+def view_pose(env: HouseEnv, object_id: str) -> Pose | None:
+    """A reachable pose that shows ``object_id``, or else the closed receptacle it is inside.
+
+    For the "GT Exp." ablation: the oracle knows where a thing is, so it
+    stands where it is seen, facing it. A position within a metre of it is
+    not enough: across a wall, or with the agent's back to it, the walk
+    shows nothing, and the oracle then did worse than the agent's own
+    search. A thing shut in a fridge shows from nowhere; the fridge does,
+    and the agent opens what is in front of it that can hold the thing.
+    """
+    pose = find_interaction_pose(env, object_id)
+    obj = env.world.objects[object_id]
+    while pose is None and obj.parent_id is not None:
+        obj = env.world.objects[obj.parent_id]
+        spec = env.world.catalog.get(obj.object_type)
+        if spec.openable and spec.contain == "in" and not obj.is_open:
+            pose = find_interaction_pose(env, obj.object_id)
+    return pose
 
 
 def go_to_object(env: HouseEnv, object_id: str) -> Observation | None:
@@ -108,12 +129,12 @@ def path_actions(path: list[tuple[float, float]], yaw: float, final_yaw: float |
     return actions
 
 
-def class_positions(env: HouseEnv, classes: list[str]) -> list[tuple[float, float]]:
-    """Ground-truth (x, z) of every object of these classes (case-insensitive), seen or not.
+def class_objects(env: HouseEnv, classes: list[str]) -> list[SceneObject]:
+    """Every object of these classes (case-insensitive) still in the house, seen or not.
 
     For the "GT Exp." ablation only: the paper's script collects all same-type
     objects in the house from metadata, whether seen or not (paper-code-spec §5).
     """
     want = {as_basin(c).lower() for c in classes if c.strip()}
-    return [(o.x, o.z) for o in env.world.objects.values()
+    return [o for o in env.world.objects.values()
             if o.object_type.lower() in want and not o.removed and not o.is_picked_up]
