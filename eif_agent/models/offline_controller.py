@@ -13,7 +13,9 @@ stay there". This backend decides the same thing by rule:
   open the Fridge, put, close, open, pick up, close; clean = put in the
   SinkBasin, faucet on, faucet off, pick up; a put into an openable
   receptacle opens it first and closes it after (as ALFRED's expert does:
-  a fridge chills what it holds only once closed).
+  a fridge chills what it holds only once closed). A target seen inside a
+  receptacle that is closed now (the plate in the microwave just used to
+  heat) is reached by opening that receptacle first.
 - **Target not on the map**: first look inside a seen, never-opened
   receptacle that *can* hold it and is at hand (within
   :data:`NEARBY_OPEN_M`: a pot left in the fridge beside the cabinets being
@@ -185,6 +187,11 @@ class OfflineController:
                     return Action(kind="navigate", target=holder.handle, reason=f"walk back to {holder.handle}")
                 return self._interact(kind, str(target), final, step, map_view)
             return self._search(handle_class(target or ""), step.alternatives, frontiers, map_view)
+        shut = self._shut_in(obj, map_view)
+        if shut is not None and kind in ("navigate", "pickup", "put", "slice", "toggle_on", "toggle_off"):
+            # seen inside a receptacle that is closed now (the plate in the microwave just used to heat):
+            # no pose shows it through the door, so open that first
+            return self._look_in(shut, f"{obj.handle} is inside {shut.handle}, which is closed", map_view)
         if kind == "put" and self._given_up(("put", obj.handle)):  # "no valid positions": it is full
             others = [o for o in self._matches(target, map_view, step)
                       if o.handle != obj.handle and not self._given_up(("put", o.handle))]
@@ -215,6 +222,14 @@ class OfflineController:
         if not arrived and not map_view.reachable(obj.handle, self.reach_m):
             return Action(kind="navigate", target=obj.handle, reason=f"walk within reach of {obj.handle} to {kind}")
         return self._interact(kind, obj.handle, final, step, map_view)
+
+    def _shut_in(self, obj: KnownObjectView, view: MapView) -> KnownObjectView | None:
+        """The receptacle ``obj`` was seen inside, if it is closed now and can still be opened."""
+        rec = view.get(obj.receptacle) if obj.receptacle else None
+        if rec is None or self._given_up(("open", rec.handle), ("navigate", rec.handle)):
+            return None
+        is_open = self._open.get(rec.handle, rec.is_open)
+        return rec if is_open is False else None
 
     def _interact(self, kind: str, target: str, final: bool, step: PlanStep, view: MapView) -> Action:
         self._pending = self._index

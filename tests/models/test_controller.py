@@ -205,6 +205,22 @@ def test_a_receptacle_that_can_hold_it_is_opened_first_when_at_hand(controller: 
     assert (act.kind, act.frontier_id) == ("explore", 0)  # across the room, exploring on comes first
 
 
+def test_a_thing_seen_in_a_receptacle_closed_since_is_reached_by_opening_it(controller: OfflineController) -> None:
+    """val_long_large_s5:6: the plate seen in the microwave, which the agent then used and closed to heat the
+    tomato; three walks to the plate arrived where the door hid it, and the task substituted a bowl."""
+    plate = obj("Plate_1", 0.6, receptacle="Microwave_1", inside_opened_receptacle=True)
+    shut = MapView(known_objects=[obj("Microwave_1", 0.5, is_open=False), plate], held="Tomato_1")
+    for s in (step("navigate", "Plate_1"), step("put", "Tomato_1", "Plate_1")):
+        act = OfflineController(embedder=controller.embedder).act(s, [], shut)
+        assert (act.kind, act.target) == ("open", "Microwave_1") and "closed" in act.reason
+    far = shut.model_copy(update={"known_objects": [obj("Microwave_1", 3.0, is_open=False), plate]})
+    act = OfflineController(embedder=controller.embedder).act(step("navigate", "Plate_1"), [], far)
+    assert (act.kind, act.target) == ("navigate", "Microwave_1")  # walk to the door first
+    open_now = MapView(known_objects=[obj("Microwave_1", 0.5, is_open=True), plate], held="Tomato_1")
+    act = OfflineController(embedder=controller.embedder).act(step("navigate", "Plate_1"), [], open_now)
+    assert (act.kind, act.target) == ("navigate", "Plate_1")
+
+
 def test_reports_what_it_gave_up_on(controller: OfflineController) -> None:
     s = step("put", "Cup_1", "Dresser_1")
     mv = MapView(known_objects=[obj("Dresser_1", 0.5)], held="Cup_1")
