@@ -40,6 +40,8 @@ def failure_cause(outcome: RunOutcome, goal: Any, seen_classes: set[str],
     status = str(outcome.state.get("status", ""))
     if outcome.model_error or "model output unusable" in status:
         return "model output unusable"
+    if status == "done" and not outcome.state.get("done_steps"):
+        return "instruction not understood"  # the planner ended before a first step: it saw nothing to do
     if any(role and not any(c.lower() in seen_classes for c in role) for role in goal_roles):
         return "object never found"
     kinds = outcome.failure_kinds  # a failed walk to a frontier is "explore:unreachable": not the target's

@@ -63,6 +63,7 @@ FAILURE_CAUSES: tuple[str, ...] = (
     "wrong plan",
     "step or failure limit",
     "model output unusable",
+    "instruction not understood",
 )
 #: Fields of a per-episode result; the runner fills the job-derived ones when run_one leaves them out.
 JOB_FIELDS = ("key", "split", "index", "group", "scale", "method", "ablation", "instruction", "task_type")

@@ -24,9 +24,11 @@ class Goal:
         self.success = success
 
 
-def outcome(status: str = "done", kinds: tuple[str, ...] = (), error: str | None = None) -> RunOutcome:
-    return RunOutcome(state={"status": status}, counters={"steps": 10}, seconds=1.0,
-                      failure_kinds=list(kinds), model_error=error)
+def outcome(status: str = "done", kinds: tuple[str, ...] = (), error: str | None = None,
+            done_steps: int = 1) -> RunOutcome:
+    state = {"status": status, "done_steps": [{"index": k + 1, "text": "x", "action": "navigate"}
+                                              for k in range(done_steps)]}
+    return RunOutcome(state=state, counters={"steps": 10}, seconds=1.0, failure_kinds=list(kinds), model_error=error)
 
 
 def test_failure_causes_in_order() -> None:
@@ -42,6 +44,11 @@ def test_failure_causes_in_order() -> None:
     assert failure_cause(outcome(kinds=("action_failed",)), Goal(False), seen, roles) == "interaction failed"
     assert failure_cause(outcome("failed: action limit"), Goal(False), seen, roles) == "step or failure limit"
     assert failure_cause(outcome(), Goal(False), seen, roles) == "wrong plan"
+    # the planner ended before a first step ("make a meal using objects available in the room" matched nothing):
+    # the agent never looked, so "never found" would blame the search
+    assert failure_cause(outcome(done_steps=0), Goal(False), set(), roles) == "instruction not understood"
+    assert failure_cause(outcome("failed: action limit", done_steps=0), Goal(False), set(), roles) \
+        == "object never found"
 
 
 def test_a_failed_walk_to_a_frontier_is_tagged_apart_from_one_to_an_object() -> None:
