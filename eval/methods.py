@@ -33,7 +33,9 @@ def failure_cause(outcome: RunOutcome, goal: Any, seen_classes: set[str],
 
     ``goal_roles`` are the goal's roles, each a list of classes any one of
     which would do (the object targets, the parents, ...): "never found"
-    means some role had *no* class of its on the map, ever.
+    means some role had *no* class of its on the map, ever, and the plan
+    looked for it (or stopped short); a plan that ran to its end on other
+    things, never asking for the goal's, is a wrong plan.
     """
     if goal is not None and goal.success:
         return None
@@ -42,8 +44,12 @@ def failure_cause(outcome: RunOutcome, goal: Any, seen_classes: set[str],
         return "model output unusable"
     if status == "done" and not outcome.state.get("done_steps"):
         return "instruction not understood"  # the planner ended before a first step: it saw nothing to do
-    if any(role and not any(c.lower() in seen_classes for c in role) for role in goal_roles):
-        return "object never found"
+    unseen = [role for role in goal_roles if role and not any(c.lower() in seen_classes for c in role)]
+    if unseen:
+        sought = _sought(outcome.state)
+        if status != "done" or any(c.lower() in sought for role in unseen for c in role):
+            return "object never found"
+        return "wrong plan"  # the plan ran to its end on other things, and never looked for the goal's
     kinds = outcome.failure_kinds  # a failed walk to a frontier is "explore:unreachable": not the target's
     if any(k in ("unreachable", "no_pose") for k in kinds[-3:]):
         return "found but not reachable"
@@ -52,6 +58,21 @@ def failure_cause(outcome: RunOutcome, goal: Any, seen_classes: set[str],
     if "limit" in status or "too many" in status:
         return "step or failure limit"
     return "wrong plan"
+
+
+def _sought(state: dict[str, Any]) -> set[str]:
+    """Lower-case classes the plan's steps asked for: targets, receptacles, alternatives, and what a
+    substitution stood in for (the apple looked for and replaced by a tomato was sought)."""
+    from eif_agent.models.base import handle_class
+
+    steps = [*state.get("done_steps", []), *([state["current_step"]] if state.get("current_step") else [])]
+    out: set[str] = set()
+    for st in steps:
+        sub = st.get("substitution") or {}
+        for value in (st.get("target"), st.get("receptacle"), *st.get("alternatives", []), sub.get("wanted")):
+            if value:
+                out.add(handle_class(str(value)).lower())
+    return out
 
 
 def seen_classes(session: Any) -> set[str]:

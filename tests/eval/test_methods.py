@@ -36,7 +36,7 @@ def test_failure_causes_in_order() -> None:
     assert failure_cause(outcome(), Goal(True), set(), roles) is None
     assert failure_cause(outcome(error="ModelOutputError: x"), Goal(False), set(), roles) == "model output unusable"
     # any one object class seen is enough for the object role; the parent was never seen
-    assert failure_cause(outcome(), Goal(False), {"tomato"}, roles) == "object never found"
+    assert failure_cause(outcome("failed: no DiningTable"), Goal(False), {"tomato"}, roles) == "object never found"
     seen = {"tomato", "diningtable"}
     assert failure_cause(outcome(kinds=("unreachable",)), Goal(False), seen, roles) == "found but not reachable"
     # a frontier out of reach is not the target out of reach
@@ -49,6 +49,16 @@ def test_failure_causes_in_order() -> None:
     assert failure_cause(outcome(done_steps=0), Goal(False), set(), roles) == "instruction not understood"
     assert failure_cause(outcome("failed: action limit", done_steps=0), Goal(False), set(), roles) \
         == "object never found"
+    # a plan that ran to its end on a bread never asked for the goal's apple: the plan was wrong
+    bread = outcome(done_steps=0)
+    bread.state["done_steps"] = [{"index": 1, "text": "Go to the Bread", "action": "navigate", "target": "Bread_1"}]
+    assert failure_cause(bread, Goal(False), {"bread", "diningtable"}, roles) == "wrong plan"
+    # but one that looked for the apple and took a tomato instead did not find it
+    stood_in = outcome(done_steps=0)
+    stood_in.state["done_steps"] = [{"index": 1, "text": "Go to the Potato", "action": "navigate", "target": "Potato_1",
+                                     "substitution": {"wanted": "Apple", "used": "Potato_1", "used_type": "Potato",
+                                                      "reason": "x"}}]
+    assert failure_cause(stood_in, Goal(False), {"potato", "diningtable"}, roles) == "object never found"
 
 
 def test_a_failed_walk_to_a_frontier_is_tagged_apart_from_one_to_an_object() -> None:
