@@ -127,6 +127,14 @@ def _explore_ablation(spec: AgentSpec, step: PlanStep, action: Action, frontiers
     return action
 
 
+def _opens_to_put(action: Action, step: dict[str, Any] | None) -> bool:
+    """Whether this ``open`` is the step's own receptacle being opened to put in, heat or cool: then
+    nothing inside is wanted, and looking in (a walk round an empty microwave) only costs steps."""
+    if action.kind != "open" or not step:
+        return False
+    return step.get("action") in ("put", "heat", "cool") and step.get("receptacle") == action.target
+
+
 def _oracle_target(ctx: AgentContext, classes: str, visited: list[list[float]]) -> OracleSighting:
     """The nearest true object of the classes not yet walked to ("GT Exp."); ``visited`` is graph state."""
     if ctx.oracle is None:
@@ -218,7 +226,10 @@ def build_agent(spec: AgentSpec | None = None, *, checkpointer: Any = None) -> A
                 r = session.navigate_to_object(str(action.target))
                 result = {"ok": r.ok, "text": r.reason, "kind": "navigate"}
             else:
-                ir = session.interact(action.kind, str(action.target))
+                if _opens_to_put(action, state.get("current_step")):
+                    ir = session.interact(action.kind, str(action.target), look_inside=False)
+                else:  # (a stand-in session may take no look_inside at all)
+                    ir = session.interact(action.kind, str(action.target))
                 result = {"ok": True, "text": f"{ir.action} {ir.handle}", "kind": action.kind}
         except SessionError as exc:
             result = {"ok": False, "text": exc.message, "kind": exc.kind, "hint": exc.hint}

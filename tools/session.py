@@ -854,13 +854,18 @@ class AgentSession:
         raise SessionError(f"could not reach {handle}: {why}", kind="no_pose" if why == "no interaction pose"
                            else "unreachable", hint=hint, details=res.to_dict())
 
-    def interact(self, kind: str, key: str) -> InteractResult:
+    def interact(self, kind: str, key: str, look_inside: bool = True) -> InteractResult:
         """One interaction on a known object; updates the map with what the agent now knows.
 
         ``key`` is an objectId or handle the map knows. Checks the agent can
         make from its own knowledge come first (hands full, nothing to put,
         target out of the frame), so a doomed action costs no step; the
         environment's own failure message comes back with a hint otherwise.
+        An ``open`` then looks inside (:meth:`look_inside`: a sweep, and a
+        walk round to another face when nothing shows); ``look_inside=False``
+        skips that, for a caller who opens only to put something in: an
+        empty microwave shows nothing from any face, and the walk round left
+        the agent where the put could not see it.
         """
         if kind not in INTERACTIONS:
             raise SessionError(f"unknown interaction {kind!r}", kind="bad_argument",
@@ -911,7 +916,7 @@ class AgentSession:
                 self.map.place(held_before, obj, (self.pose.x, self.pose.z), self.steps)  # remember where it went
         elif kind == "open":
             self.map.note_opened(obj.object_id)
-            if _is_receptacle(self.catalog, obj.object_type):
+            if look_inside and _is_receptacle(self.catalog, obj.object_type):
                 self.look_inside(obj)
             result.seen_inside = [o.handle for o in self.map.known_objects() if o.receptacle_id == obj.object_id]
         elif kind == "slice":

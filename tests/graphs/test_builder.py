@@ -81,8 +81,8 @@ class FakeSession:
         self._maybe_fail("explore")
         return type("R", (), {"ok": True, "reason": "arrived"})()
 
-    def interact(self, kind: str, key: str) -> Any:
-        self.calls.append(f"{kind} {key}")
+    def interact(self, kind: str, key: str, look_inside: bool = True) -> Any:
+        self.calls.append(f"{kind} {key}" + ("" if look_inside else " (no look inside)"))
         self._maybe_fail(kind)
         return type("R", (), {"action": kind, "handle": key})()
 
@@ -278,6 +278,21 @@ def test_ground_truth_exploration_stands_where_the_true_object_is_seen() -> None
     run_spec(AgentSpec(gt_exploration=True), session, ScriptedPlanner([STEPS[0]]),
              ScriptedController(list(explore_then_done)), oracle=lambda classes: [seen_from])
     assert "point 1.25,3.0 facing 90,30" in session.calls  # not "near (2, 3)", with its back to it
+
+
+def test_an_open_to_put_in_does_not_look_inside_and_a_search_does() -> None:
+    """hard_dev 46: the empty microwave opened to heat a mug showed nothing inside, so the agent walked
+    round it to look through another face (61 actions) and then back to where the put could see it."""
+    heat = PlanStep(index=1, text="Heat the Mug", action="heat", target="Mug_1", receptacle="Microwave_1")
+    session = FakeSession()
+    run_spec(AgentSpec(), session, ScriptedPlanner([heat]),
+             ScriptedController([Action(kind="open", target="Microwave_1", completes_step=True)]))
+    assert "open Microwave_1 (no look inside)" in session.calls
+    find = PlanStep(index=1, text="Go to the Egg", action="navigate", target="Egg")
+    session = FakeSession()
+    run_spec(AgentSpec(), session, ScriptedPlanner([find]),
+             ScriptedController([Action(kind="open", target="Fridge_1", completes_step=True)]))
+    assert "open Fridge_1" in session.calls  # looking for the egg: look inside
 
 
 def test_nodes_write_trace_records() -> None:
