@@ -128,8 +128,9 @@ def _explore_ablation(spec: AgentSpec, step: PlanStep, action: Action, frontiers
 
 
 def _opens_to_put(action: Action, step: dict[str, Any] | None) -> bool:
-    """Whether this ``open`` is the step's own receptacle being opened to put in, heat or cool: then
-    nothing inside is wanted, and looking in (a walk round an empty microwave) only costs steps."""
+    """Whether this ``open`` is the step's own receptacle being opened to put in, heat or cool. With
+    something in hand (the first open of heating, not the one that takes the food back out), nothing
+    inside is wanted, and looking in (a walk round an empty microwave) only costs steps."""
     if action.kind != "open" or not step:
         return False
     return step.get("action") in ("put", "heat", "cool") and step.get("receptacle") == action.target
@@ -226,7 +227,7 @@ def build_agent(spec: AgentSpec | None = None, *, checkpointer: Any = None) -> A
                 r = session.navigate_to_object(str(action.target))
                 result = {"ok": r.ok, "text": r.reason, "kind": "navigate"}
             else:
-                if _opens_to_put(action, state.get("current_step")):
+                if _opens_to_put(action, state.get("current_step")) and getattr(session, "held", None) is not None:
                     ir = session.interact(action.kind, str(action.target), look_inside=False)
                 else:  # (a stand-in session may take no look_inside at all)
                     ir = session.interact(action.kind, str(action.target))

@@ -285,9 +285,14 @@ def test_an_open_to_put_in_does_not_look_inside_and_a_search_does() -> None:
     round it to look through another face (61 actions) and then back to where the put could see it."""
     heat = PlanStep(index=1, text="Heat the Mug", action="heat", target="Mug_1", receptacle="Microwave_1")
     session = FakeSession()
+    session.held = "Mug|1"
     run_spec(AgentSpec(), session, ScriptedPlanner([heat]),
              ScriptedController([Action(kind="open", target="Microwave_1", completes_step=True)]))
     assert "open Microwave_1 (no look inside)" in session.calls
+    session = FakeSession()  # hands empty: the open that takes the heated mug back out looks for it
+    run_spec(AgentSpec(), session, ScriptedPlanner([heat]),
+             ScriptedController([Action(kind="open", target="Microwave_1", completes_step=True)]))
+    assert "open Microwave_1" in session.calls
     find = PlanStep(index=1, text="Go to the Egg", action="navigate", target="Egg")
     session = FakeSession()
     run_spec(AgentSpec(), session, ScriptedPlanner([find]),
