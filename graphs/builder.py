@@ -127,11 +127,11 @@ def _explore_ablation(spec: AgentSpec, step: PlanStep, action: Action, frontiers
     return action
 
 
-def _opens_to_put(action: Action, step: dict[str, Any] | None) -> bool:
-    """Whether this ``open`` is the step's own receptacle being opened to put in, heat or cool. With
-    something in hand (the first open of heating, not the one that takes the food back out), nothing
-    inside is wanted, and looking in (a walk round an empty microwave) only costs steps."""
-    if action.kind != "open" or not step:
+def _opens_to_put(action: Action, step: dict[str, Any] | None, session: Any) -> bool:
+    """Whether this ``open`` is the step's own receptacle being opened to put in, heat or cool, with
+    the thing in hand (the first open of heating, not the one that takes the food back out). Then
+    nothing inside is wanted, and looking in (a walk round an empty microwave) only costs steps."""
+    if action.kind != "open" or not step or getattr(session, "held", None) is None:
         return False
     return step.get("action") in ("put", "heat", "cool") and step.get("receptacle") == action.target
 
@@ -227,7 +227,7 @@ def build_agent(spec: AgentSpec | None = None, *, checkpointer: Any = None) -> A
                 r = session.navigate_to_object(str(action.target))
                 result = {"ok": r.ok, "text": r.reason, "kind": "navigate"}
             else:
-                if _opens_to_put(action, state.get("current_step")) and getattr(session, "held", None) is not None:
+                if _opens_to_put(action, state.get("current_step"), session):
                     ir = session.interact(action.kind, str(action.target), look_inside=False)
                 else:  # (a stand-in session may take no look_inside at all)
                     ir = session.interact(action.kind, str(action.target))
