@@ -753,25 +753,23 @@ class AgentSession:
         ng = self.navgrid()
         pts = ng.points(ng.walkable())
         near = pts[np.hypot(pts[:, 0] - x, pts[:, 1] - z) <= radius_m] if len(pts) else pts
-        target = f"point ({x:.2f}, {z:.2f})"
-        if face is None:
-            res, ok, why = self._walk_and_look(near, look_around, target)
-        else:
-            start = self._mark()
-            ok, why = self._walk(near, final_yaw=face[0], final_horizon=face[1])
-            res = self._nav_result(start, ok, "arrived" if ok else why, target)
+        res, ok, why = self._walk_and_look(near, look_around and face is None, f"point ({x:.2f}, {z:.2f})",
+                                           face=face)
         if not ok:
             raise SessionError(f"could not reach ({x:.2f}, {z:.2f}): {why}", kind="unreachable",
                                hint="try another place", details=res.to_dict())
         return res
 
     def _walk_and_look(self, goals: Iterable[Point] | np.ndarray, look_around: bool,
-                       target: str, detour: bool = False) -> tuple[NavResult, bool, str]:
+                       target: str, detour: bool = False,
+                       face: tuple[float, float] | None = None) -> tuple[NavResult, bool, str]:
         """Walk to the nearest goal, look around where the walk ended (if it moved or arrived), and report.
 
-        ``detour``: stop when the way grows much longer than first planned (:data:`~eif_agent.mapping.navigation.DETOUR_FACTOR`)."""
+        ``detour``: stop when the way grows much longer than first planned (:data:`~eif_agent.mapping.navigation.DETOUR_FACTOR`).
+        ``face``: (yaw, horizon) to end the walk turned to."""
         start = self._mark()
-        ok, why = self._walk(goals, detour=detour)
+        ok, why = self._walk(goals, detour=detour, final_yaw=None if face is None else face[0],
+                             final_horizon=None if face is None else face[1])
         if look_around and (ok or self.steps > start[0]):
             self.look_around(keep_yaw=False)
         return self._nav_result(start, ok, "arrived" if ok else why, target), ok, why
