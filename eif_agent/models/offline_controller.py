@@ -28,12 +28,8 @@ stay there". This backend decides the same thing by rule:
   features come from the same encoder, so the space is shared). With no
   frontier left, any seen unopened receptacle that *can* hold it is opened
   (a cup left in the microwave), then a seen closed door (rooms behind a
-  closed door show no frontier), then each seen surface that can hold it
-  (catalog ``receives``: a Bowl on a CounterTop), nearest first, walked up to
-  once: the map registers objects only within its depth range
-  (:attr:`~eif_agent.mapping.config.MapConfig.max_depth_m`), so a bowl on a
-  counter seen from across the room is not on it. With nothing left to open,
-  explore or look at it says ``done`` with the reason.
+  closed door show no frontier). With nothing left to open or explore it says ``done`` with
+  the reason.
 
 Progress through a sub-plan is the only state: the controller advances when
 the caller reports (``MapView.last_action_success``) that the action it
@@ -131,13 +127,11 @@ class OfflineController:
         self._failed: dict[tuple[str, Any], int] = {}
         self._open: dict[str, bool] = {}  # handle -> open, from this controller's own opens and closes
         self._refaced: set[tuple[str, Any]] = set()  # failed interactions already retried after re-facing
-        self._inspected: set[str] = set()  # surfaces a search walked up to (see on_surface)
 
     def reset(self) -> None:
         """Forget sub-plan progress and failed search moves (a new episode)."""
         self._key, self._index, self._pending, self._failures = None, 0, None, 0
         self._last, self._failed, self._open, self._refaced = None, {}, {}, set()
-        self._inspected = set()
 
     # --------------------------------------------------------------- main
     def act(self, step: PlanStep, frontiers: Sequence[Any], map_view: MapView) -> Action:
@@ -415,36 +409,7 @@ class OfflineController:
         if doors:  # a closed door hides the rest of the house: no frontier shows behind it
             why = f"{target} is not on the map and nothing is left to explore; {doors[0].handle} may lead on"
             return self._look_in(doors[0], why, view)
-        surface = self.on_surface(target, alternatives, view)
-        if surface is not None:
-            self._inspected.add(surface.handle)
-            why = (f"{target} is not on the map and nothing is left to explore or open; a "
-                   f"{surface.object_type} can hold one: look at it up close")
-            return Action(kind="navigate", target=surface.handle, reason=why)
-        return Action(kind="done", reason=f"no {target} on the map, nothing left to open, explore or look at")
-
-    def on_surface(self, target: str, alternatives: Sequence[str], view: MapView) -> KnownObjectView | None:
-        """The nearest seen surface (a receptacle that does not open) that can hold ``target``, not yet walked to.
-
-        Why a last resort and not a first move: walking to every table and
-        counter costs more than exploring, which sees them all on the way. It
-        turns up what exploration passed by: a thing beyond the map's depth
-        range when its surface was in view, or hidden behind another from
-        every spot the walk took. Each surface is walked to once per episode:
-        from its interaction pose the map sees its top, so a second look finds
-        nothing new.
-        """
-        cat = default_catalog()
-        wanted = {c for c in (target, *alternatives) if c}
-        best = []
-        for o in view.known_objects:
-            spec = cat.get(o.object_type) if o.object_type in cat else None
-            if spec is None or spec.openable or not spec.receptacle or not wanted & set(spec.receives):
-                continue
-            if o.handle in self._inspected or self._given_up(("navigate", o.handle)):
-                continue
-            best.append(o)
-        return min(best, key=lambda o: (o.distance_m, o.handle)) if best else None
+        return Action(kind="done", reason=f"no {target} on the map, nothing left to open or explore")
 
     def _look_in(self, box: KnownObjectView, why: str, view: MapView) -> Action:
         """Open ``box`` if it is in reach, else walk to it first."""

@@ -246,19 +246,3 @@ def test_heat_survives_a_caller_that_reports_little(controller: OfflineControlle
         sticky = ["Microwave_1"] if "open" in kinds else []
         mv = mv.model_copy(update={"held": held, "opened": sticky})
     assert kinds == ["open", "put", "close", "toggle_on", "toggle_off", "open", "pickup", "close"]
-
-
-def test_with_nothing_left_each_surface_that_can_hold_it_is_looked_at_once(controller: OfflineController) -> None:
-    """short_dev:77: the bowl on a counter seen from 5.2-6.5 m, beyond the map's 5 m depth range, and the
-    frontier beside it reached only through unseen space outside the house; the search ended there."""
-    seen = [obj("CounterTop_1", 6.0), obj("DiningTable_1", 3.0), obj("Sofa_1", 1.0)]
-    mv = MapView(known_objects=seen, step=7)
-    act = controller.act(step("navigate", "Bowl"), [], mv)
-    assert (act.kind, act.target) == ("navigate", "DiningTable_1") and "up close" in act.reason  # nearest first
-    act = controller.act(step("navigate", "Bowl"), [], mv.model_copy(update={"last_action_success": True}))
-    assert (act.kind, act.target) == ("navigate", "CounterTop_1")  # a Sofa holds no bowl; each surface once
-    act = controller.act(step("navigate", "Bowl"), [], mv.model_copy(update={"last_action_success": True}))
-    assert act.kind == "done" and "look at" in act.reason
-    # furniture is not on a surface: the search for an ArmChair ends as before
-    act = OfflineController(embedder=controller.embedder).act(step("navigate", "ArmChair"), [], mv)
-    assert act.kind == "done"
