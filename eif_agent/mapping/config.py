@@ -47,6 +47,9 @@ class MapConfig:
     """Pixels farther than this are ignored: far depth is sparse on the grid (one pixel per several
     cells) and, on a real sensor, noisy; the agent walks closer before it needs the detail."""
 
+    object_max_depth_m: float = 8.0
+    """EXPERIMENT: object pixels up to this depth register objects (occupancy stays at max_depth_m)."""
+
     min_depth_m: float = 0.02
     """Pixels nearer than this are invalid (the renderer's near plane)."""
 

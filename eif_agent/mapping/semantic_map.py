@@ -413,11 +413,26 @@ class SemanticMap:
         t3 = time.perf_counter()
 
         seen = 0
-        if obj_idx.size:
-            seen = self.objects.observe(
-                step, oids,
-                *instance_extents(m_obj, n_seg, cloud.x[obj_idx], y[obj_idx], cloud.z[obj_idx]),
+        ox, oy, oz, om = cloud.x[obj_idx], y[obj_idx], cloud.z[obj_idx], m_obj
+        if cfg.object_max_depth_m > cfg.max_depth_m and n_seg:
+            far = project_cloud(
+                depth, pose, intrinsics, instance, stride=cfg.stride_for(intrinsics.width),
+                min_depth=cfg.max_depth_m, max_depth=cfg.object_max_depth_m, max_height=cfg.max_height_m,
             )
+            fi = far.instance
+            flut = np.full(int(max(fi.max(initial=0), seg_ids.max(initial=0))) + 1, -1, np.int32)
+            flut[seg_ids] = np.arange(n_seg, dtype=np.int32)
+            fm = flut[fi]
+            keep = fm >= 0
+            if self._held is not None:
+                held_ids = [i for i, oid in segments.items() if oid == self._held]
+                if held_ids:
+                    keep &= fi != held_ids[0]
+            if keep.any():
+                ox = np.concatenate([ox, far.x[keep]]); oy = np.concatenate([oy, far.y[keep]])
+                oz = np.concatenate([oz, far.z[keep]]); om = np.concatenate([om, fm[keep]])
+        if om.size:
+            seen = self.objects.observe(step, oids, *instance_extents(om, n_seg, ox, oy, oz))
         t4 = time.perf_counter()
         return UpdateStats(
             points=n, cells_touched=u, object_cells=int(np.count_nonzero(obj_n)),
