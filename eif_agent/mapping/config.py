@@ -48,7 +48,13 @@ class MapConfig:
     cells) and, on a real sensor, noisy; the agent walks closer before it needs the detail."""
 
     object_max_depth_m: float = 8.0
-    """EXPERIMENT: object pixels up to this depth register objects (occupancy stays at max_depth_m)."""
+    """Pixels of a segmented object up to this depth still register that object (only the object record:
+    occupancy, explored and category stay within ``max_depth_m``). At or below ``max_depth_m`` it is off.
+
+    Why: a small thing across a big room shows a few pixels at 5-8 m, and dropping them hid a bowl on a
+    counter for a whole episode (short_dev 77). Its position from far depth is rough; the walk to it
+    refines it from nearer frames.
+    """
 
     min_depth_m: float = 0.02
     """Pixels nearer than this are invalid (the renderer's near plane)."""

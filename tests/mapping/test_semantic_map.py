@@ -442,3 +442,23 @@ def test_auto_stride_follows_frame_width() -> None:
     assert MapConfig(stride=3).stride_for(224) == 3
     with pytest.raises(InvalidArgumentError):
         MapConfig(stride=0)
+
+
+def test_objects_register_beyond_the_occupancy_depth_range() -> None:
+    """short_dev 77: a bowl in the frame from 5.2-6.5 m never reached the map, whose depth limit is 5 m.
+    Objects now register up to ``object_max_depth_m``; occupancy and explored stay within ``max_depth_m``."""
+    far_box = ((-0.3, 0.0, 6.3, 0.3, 0.9, 6.7), 1)
+    obs = synthetic_obs([far_box], Pose(0.0, 0.0, 0.0, 0.0), size=128)
+
+    def mapped(**cfg: Any) -> SemanticMap:
+        config = MapConfig(extent_m=16.0, features=False, **cfg)
+        m = SemanticMap(MapGrid.around(0.0, 0.0, 16.0, config.resolution), config, 0)
+        m.update(obs)
+        return m
+
+    m = mapped()
+    (obj,) = m.known_objects()
+    assert obj.object_id == OBJECT_IDS[1] and 6.0 < obj.z < 7.0
+    rows, cols = cells_of(m.grid, far_box[0])
+    assert not m.occupancy[rows, cols].any() and not m.explored[rows, cols].any()
+    assert not mapped(object_max_depth_m=5.0).known_objects()  # the old behaviour: nothing past 5 m
