@@ -413,6 +413,8 @@ class SemanticMap:
         t3 = time.perf_counter()
 
         seen = 0
+        # object points: this frame's near ones, plus (object_max_depth_m) the same objects' far pixels,
+        # which update only the object records: occupancy, explored and category stay within max_depth_m
         ox, oy, oz, om = cloud.x[obj_idx], y[obj_idx], cloud.z[obj_idx], m_obj
         if cfg.object_max_depth_m > cfg.max_depth_m and n_seg:
             far = project_cloud(
@@ -429,8 +431,10 @@ class SemanticMap:
                 if held_ids:
                     keep &= fi != held_ids[0]
             if keep.any():
-                ox = np.concatenate([ox, far.x[keep]]); oy = np.concatenate([oy, far.y[keep]])
-                oz = np.concatenate([oz, far.z[keep]]); om = np.concatenate([om, fm[keep]])
+                ox = np.concatenate([ox, far.x[keep]])
+                oy = np.concatenate([oy, far.y[keep]])
+                oz = np.concatenate([oz, far.z[keep]])
+                om = np.concatenate([om, fm[keep]])
         if om.size:
             seen = self.objects.observe(step, oids, *instance_extents(om, n_seg, ox, oy, oz))
         t4 = time.perf_counter()
