@@ -69,7 +69,7 @@ from eif_agent.mapping.objects import (
     ObjectMemory,
     instance_extents,
 )
-from eif_agent.mapping.projection import bin_xz, project_cloud
+from eif_agent.mapping.projection import PointCloud, bin_xz, project_cloud
 
 _UNIQUE_FALLBACK_BINS = 4_000_000  # above this many (cell, instance) bins, sort instead of bincount
 
@@ -320,18 +320,25 @@ class SemanticMap:
         if not self.agent_path or self.agent_path[-1] != (pose.x, pose.z):
             self.agent_path.append((pose.x, pose.z))
 
+        # one projection out to the object range (object_max_depth_m); the map proper uses the points
+        # within max_depth_m, and the farther points (depth >= max_depth_m) only update object records
+        far_m = cfg.object_max_depth_m if cfg.object_max_depth_m > cfg.max_depth_m else cfg.max_depth_m
         cloud = project_cloud(
             depth, pose, intrinsics, instance, stride=cfg.stride_for(intrinsics.width),
-            min_depth=cfg.min_depth_m, max_depth=cfg.max_depth_m, max_height=cfg.max_height_m,
+            min_depth=cfg.min_depth_m, max_depth=far_m, max_height=cfg.max_height_m,
         )
+        far: PointCloud | None = None
+        if far_m > cfg.max_depth_m:
+            d = depth.reshape(-1)[cloud.pixel].astype(np.float32, copy=False)
+            far = cloud.take(d >= cfg.max_depth_m) if segments else None
+            cloud = cloud.take(d <= cfg.max_depth_m)
+        held = next((i for i, oid in segments.items() if oid == self._held), None) if self._held is not None else None
         cells, inside = bin_xz(self.grid, cloud.x, cloud.z)
         if cells.size < inside.size:
             cloud = cloud.take(inside)
-        if self._held is not None:
-            held_ids = [i for i, oid in segments.items() if oid == self._held]
-            if held_ids:
-                keep = cloud.instance != held_ids[0]
-                cloud, cells = cloud.take(keep), cells[keep]
+        if held is not None:
+            keep = cloud.instance != held
+            cloud, cells = cloud.take(keep), cells[keep]
         t1 = time.perf_counter()
 
         # --- dense local ids of the cells touched (no sort: last writer wins in the scratch)
@@ -416,20 +423,14 @@ class SemanticMap:
         # object points: this frame's near ones, plus (object_max_depth_m) the same objects' far pixels,
         # which update only the object records: occupancy, explored and category stay within max_depth_m
         ox, oy, oz, om = cloud.x[obj_idx], y[obj_idx], cloud.z[obj_idx], m_obj
-        if cfg.object_max_depth_m > cfg.max_depth_m and n_seg:
-            far = project_cloud(
-                depth, pose, intrinsics, instance, stride=cfg.stride_for(intrinsics.width),
-                min_depth=cfg.max_depth_m, max_depth=cfg.object_max_depth_m, max_height=cfg.max_height_m,
-            )
+        if far is not None and len(far):
             fi = far.instance
-            flut = np.full(int(max(fi.max(initial=0), seg_ids.max(initial=0))) + 1, -1, np.int32)
-            flut[seg_ids] = np.arange(n_seg, dtype=np.int32)
-            fm = flut[fi]
+            if fi.max() >= lut.size:
+                lut = np.concatenate([lut, np.full(int(fi.max()) + 1 - lut.size, -1, np.int32)])
+            fm = lut[fi]
             keep = fm >= 0
-            if self._held is not None:
-                held_ids = [i for i, oid in segments.items() if oid == self._held]
-                if held_ids:
-                    keep &= fi != held_ids[0]
+            if held is not None:
+                keep &= fi != held
             if keep.any():
                 ox = np.concatenate([ox, far.x[keep]])
                 oy = np.concatenate([oy, far.y[keep]])
