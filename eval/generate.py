@@ -36,7 +36,7 @@ import argparse
 import json
 import re
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -419,8 +419,11 @@ def _abstract_tidy(rng: np.random.Generator, f: Facts) -> Draft | None:
         return None
     objs = [things[int(i)] for i in sorted(rng.choice(len(things), size=min(2, len(things)), replace=False))]
     text = _say(rng, ("Tidy up: put the small things lying around into a box.", "Clear away the clutter into a box."))
-    return Draft("box_obj_in_recep", _pp(objs, box), text,
-                 f"The clutter ({', '.join(words(t) for t in objs)}) goes into the box.")
+    # the expert boxes the two drawn things; any small thing the box takes meets the request
+    accepted = ", ".join(t for t in things if t not in objs)
+    return Draft("box_obj_in_recep", replace(_pp(objs, box), object_accepted=accepted), text,
+                 f"The clutter ({', '.join(words(t) for t in objs)}) goes into the box; any small thing "
+                 "lying around will do.")
 
 
 def _abstract_read(rng: np.random.Generator, f: Facts) -> Draft | None:
@@ -512,7 +515,8 @@ def episode_record(draft: Draft, house: House, house_seed: int, scale: str, grou
         "task_type": draft.task_type,
         "pddl_params": {"object_target": p.object_target, "parent_target": p.parent_target,
                         "mrecep_target": p.mrecep_target, "toggle_target": p.toggle_target,
-                        "object_sliced": p.object_sliced},
+                        "object_sliced": p.object_sliced,
+                        **({"object_accepted": p.object_accepted} if p.object_accepted else {})},
         "output": output,
         "input": object_list(house, [s.object_id for s in expert.plan], catalog),
         "positions_set": "[" + ", ".join(f"({round(x, 2)}, {round(z, 2)})" for x, z in house.reachable) + "]",

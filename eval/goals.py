@@ -22,7 +22,9 @@ cooled sets (a slice inherits its whole object's), matches ``<Obj>Sliced``
 types when the episode asks for a sliced object, and uses no substitute pools
 except the drink containers of ``get_a_drink_and_put_in_recep``.
 
-Both rule sets: "in R" is direct containment (the objectId is in one of R's
+Both rule sets count the classes of ``object_accepted`` (a field of our generated
+episodes, absent from the benchmark's) as target objects too, wherever a condition
+takes any one target. Both rule sets: "in R" is direct containment (the objectId is in one of R's
 ``receptacleObjectIds``), an empty target name matches every object with the
 property, order of actions and visibility are not checked (a final state
 cannot show them). docs/goals.md has the full table with both readings.
@@ -271,7 +273,11 @@ class _RuleSet:
 
     # shared shorthands
     def targets(self, p: PddlParams) -> list[Meta]:
-        return self.objects(p.object_target, _OBJ, sliced=p.object_sliced)
+        """Every object that counts as "the target": ``object_target``, plus ``object_accepted``."""
+        names = p.object_target
+        if p.object_accepted.strip(", ") and names.strip(", "):  # an empty target already takes any object
+            names = f"{names},{p.object_accepted}"
+        return self.objects(names, _OBJ, sliced=p.object_sliced)
 
     def parents(self, p: PddlParams) -> list[Meta]:
         return self.objects(p.parent_target, _RECEP)

@@ -94,7 +94,9 @@ def goal_roles(params: Any) -> list[list[str]]:
     from eif_agent.eval.episodes import pddl_classes
 
     roles = []
-    for value in (params.object_target, params.mrecep_target, params.parent_target, params.toggle_target):
+    accepted = getattr(params, "object_accepted", "")
+    objects = f"{params.object_target},{accepted}" if accepted and pddl_classes(params.object_target) else params.object_target
+    for value in (objects, params.mrecep_target, params.parent_target, params.toggle_target):
         names = [as_basin(v) for v in pddl_classes(str(value))]
         if names:
             roles.append(list(dict.fromkeys(names)))

@@ -94,6 +94,7 @@ def test_tiny_record_parses_and_rebuilds() -> None:
         (lambda r: r.update(input="[Fridge (0.3, 1.75, 0.7, 0.8)]"), "episode[0].input"),
         (lambda r: r.update(house_id="7"), "episode[0].house_id"),
         (lambda r: r["pddl_params"].update(object_sliced="no"), "episode[0].pddl_params.object_sliced"),
+        (lambda r: r["pddl_params"].update(object_accepted=["CD"]), "episode[0].pddl_params.object_accepted"),
     ],
 )
 def test_malformed_record_names_the_field(mutate: Any, where: str) -> None:
@@ -101,6 +102,13 @@ def test_malformed_record_names_the_field(mutate: Any, where: str) -> None:
     mutate(record)
     with pytest.raises(MalformedEpisodeError, match=re.escape(where)):
         parse_episode(record)
+
+
+def test_accepted_classes_are_optional() -> None:
+    assert parse_episode(tiny_record()).pddl_params.object_accepted == ""  # the benchmark's files
+    record = tiny_record()
+    record["pddl_params"]["object_accepted"] = "CD, Pencil"
+    assert parse_episode(record).pddl_params.object_accepted == "CD, Pencil"
 
 
 def test_malformed_files_name_the_file(tmp_path: Path) -> None:

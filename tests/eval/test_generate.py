@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -157,3 +158,46 @@ def test_a_request_for_some_light_accepts_every_lamp_in_the_house() -> None:
         assert lamps == facts.present(LAMPS)
         checked += len(lamps) > 1
     assert checked, "no house with two lamp types among the seeds tried"
+
+
+def test_a_tidy_request_accepts_every_small_thing_the_box_takes() -> None:
+    """ "Put the small things lying around into a box" names none of them: boxing a remote control
+    the generator did not draw must count (``val_abstract_large_s3:33`` once failed for it), while
+    the expert still boxes only the two drawn things."""
+    import numpy as np
+
+    from eif_agent.envs.house.catalog import default_catalog
+    from eif_agent.eval.expert import ExpertGoal
+    from eif_agent.eval.generate import SMALL_THINGS, Facts, _abstract_tidy
+
+    checked = 0
+    for seed in range(60):
+        house = generate_house(seed=seed, scale="normal")
+        facts = Facts(house, default_catalog())
+        draft = _abstract_tidy(np.random.default_rng(seed), facts)
+        if draft is None:
+            continue
+        drawn = [t.strip() for t in draft.params.object_target.split(",")]
+        accepted = [t.strip() for t in draft.params.object_accepted.split(",") if t.strip()]
+        assert len(drawn) == 2 and not set(drawn) & set(accepted)
+        assert set(drawn + accepted) == {t for t in facts.present(SMALL_THINGS) if facts.accepts("Box", t)
+                                         and "Box" not in facts.parent_types.get(t, set())}
+        if not accepted:
+            continue
+        env = HouseEnv(width=RES, height=RES)
+        env.reset(house)
+        other = next(o for o in house.objects if o.object_type == accepted[0])
+        box = next(o for o in house.objects if o.object_type == "Box")
+        state = FinalState.from_env(env)
+        objects = [dict(o) for o in state.objects]
+        for o in objects:  # the remote (or whatever else was not drawn) in the box, nothing else
+            if o["objectId"] == box.object_id:
+                o["receptacleObjectIds"] = [*(o.get("receptacleObjectIds") or []), other.object_id]
+        boxed = FinalState(objects=objects)
+        assert check_goals(draft.task_type, draft.params, boxed).success
+        assert not check_goals(draft.task_type, replace(draft.params, object_accepted=""), boxed).success
+        result = run_expert(env, house, ExpertGoal(draft.task_type, draft.params))
+        assert result.success and {s.arg for s in result.plan if s.action == "PickupObject"} == set(drawn)
+        checked += 1
+        break
+    assert checked, "no house with a box and three small things among the seeds tried"

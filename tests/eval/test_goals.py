@@ -377,6 +377,13 @@ CASES: list[tuple[str, str, PddlParams, Build, int, int, int]] = [
     ("hard-place-nothing", "pick_and_place_hard", P("Egg, Lettuce", "DiningTable"), _nothing, 0, 0, 1),
     ("box-anything", "box_obj_in_recep", P("", "Box"), _place("Pen", "Box"), 1, 1, 1),
     ("box-empty", "box_obj_in_recep", P("", "Box"), _place("Pen", "Desk"), 0, 0, 1),
+    # a generated tidy goal: the expert boxes the pen and the pencil, a remote control also counts
+    ("box-accepted-class", "box_obj_in_recep", P("Pen, Pencil", "Box", object_accepted="RemoteControl, CD"),
+     _place("RemoteControl", "Box"), 1, 1, 1),
+    ("box-class-not-accepted", "box_obj_in_recep", P("Pen, Pencil", "Box"), _place("RemoteControl", "Box"),
+     0, 0, 1),
+    ("box-accepted-elsewhere", "box_obj_in_recep", P("Pen, Pencil", "Box", object_accepted="RemoteControl"),
+     _place("RemoteControl", "Desk"), 0, 0, 1),
     ("slice-heat-heat-first", "pick_slice_heat_then_place_in_recep", P("Tomato", "DiningTable", "",
      "Microwave", True), _slice_heat("heat-then-slice"), 4, 4, 4),
     ("slice-heat-slice-first", "pick_slice_heat_then_place_in_recep", P("Tomato", "DiningTable", "",

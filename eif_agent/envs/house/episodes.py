@@ -29,7 +29,7 @@ ENV_VAR = "EIF_BENCHMARK_DIR"
 CLI_OPTION = "--benchmark-dir"
 EPISODE_SUBDIR = "eif_unknown"
 _REQUIRED = ("instruction", "task_type", "pddl_params", "output", "input", "positions_set", "house_id")
-_PDDL_STR = ("object_target", "parent_target", "mrecep_target", "toggle_target")
+_PDDL_STR = ("object_target", "parent_target", "mrecep_target", "toggle_target", "object_accepted")
 HOUSE_SCALES = ("normal", "large")  # procedural scales a generated episode may name
 _NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _TUPLE_RE = re.compile(rf"\(\s*({_NUM}(?:\s*,\s*{_NUM})*)\s*,?\s*\)")
@@ -48,6 +48,10 @@ class PddlParams:
     mrecep_target: str = ""
     toggle_target: str = ""
     object_sliced: bool = False
+    #: Further classes that count as "a target object" wherever the goal takes any one
+    #: (our generated tidy requests list every small thing the box takes here, while
+    #: ``object_target`` holds the ones the expert moves). Not in the benchmark's files.
+    object_accepted: str = ""
 
 
 @dataclass(frozen=True)
