@@ -244,6 +244,23 @@ def test_what_is_put_in_a_basin_rests_on_it_and_shows(env: HouseEnv) -> None:
     goto(env, mug)
 
 
+def test_a_put_in_a_sink_goes_into_its_basin(env: HouseEnv) -> None:
+    """ProcTHOR's Sink is the receptacle (the SinkBasin part is ALFRED's); the basin covers most of the
+    sink's top, so a put on the sink itself found no room and failed (hard_dev 5)."""
+    ids = ids_by_type(env)
+    mug, sink, basin, faucet = ids["Mug"], ids["Sink"], ids["SinkBasin"], ids["Faucet"]
+    goto(env, faucet)
+    assert env.step("ToggleObjectOn", objectId=faucet).last_action_success
+    goto(env, mug)
+    env.step("PickupObject", objectId=mug)
+    goto(env, sink)
+    obs = env.step("PutObject", objectId=sink)
+    assert obs.last_action_success, obs.error_message
+    w = env.world
+    assert w.objects[mug].parent_id == basin and "SinkBasin" in w.ever_in[mug]
+    assert mug in w.cleaned  # the water was running: the basin rule applies as to a put in the basin
+
+
 def test_toggle_rules(env: HouseEnv) -> None:
     ids = ids_by_type(env)
     goto(env, ids["FloorLamp"])

@@ -19,6 +19,7 @@ from __future__ import annotations
 import itertools
 import math
 
+from eif_agent.envs.house.catalog import BASIN_OF
 from eif_agent.envs.house.scene import SceneObject
 from eif_agent.envs.house.world import World
 
@@ -76,10 +77,25 @@ def find_placement(world: World, held: SceneObject, receptacle: SceneObject, nea
     return None if best is None else (best[1], best[2])
 
 
+def basin_of(world: World, receptacle_id: str) -> str:
+    """The basin part a put into ``receptacle_id`` lands in: its own id unless it is a Sink or Bathtub.
+
+    In ProcTHOR the Sink itself is the receptacle; the SinkBasin part exists for
+    ALFRED's plans and goals. The part covers most of the sink's top, so a put
+    placed on the sink itself found no room and always failed.
+    """
+    if world.objects[receptacle_id].object_type.lower() not in BASIN_OF:
+        return receptacle_id
+    basin = BASIN_OF[world.objects[receptacle_id].object_type.lower()]
+    parts = [c for c in world.children(receptacle_id) if world.objects[c].object_type == basin]
+    return parts[0] if parts else receptacle_id
+
+
 def put(world: World, receptacle_id: str, agent_xz: tuple[float, float], force: bool = False) -> str | None:
     if world.held is None:
         return "Nothing is in the agent's hand to put down"
     held = world.objects[world.held]
+    receptacle_id = basin_of(world, receptacle_id)
     rec = world.objects[receptacle_id]
     rspec = world.spec(rec)
     if receptacle_id == held.object_id or receptacle_id in world.descendants(held.object_id):
