@@ -83,8 +83,12 @@ FALLBACK_FRACTIONS = (0.4, 0.15)
 #: first is the pose search's own; the second admits a sliver seen from the very edge of reach:
 #: an object in a niche (a microwave between two walls of a rebuilt house) shows one side from a few
 #: standpoints only, a cloth at the back of an open toilet only from 1.50 m, where the sight line
-#: clears its lid, and the simulator needs only a pixel. A pose of the first tier always wins.
-POSE_TIERS = ((0.2, 0.1), (0.05, 0.0))
+#: clears its lid, and the simulator needs only a pixel. The third frames the target although the
+#: map says it is hidden: the map keeps one top height per 5 cm cell, so a pepper shaker behind a
+#: toaster seen from afar (its top 5 cm, nine points) had no pose at all, while from the counter's
+#: edge it shows over the toaster; a pose that then fails to show it becomes a blind spot, as any
+#: other does. A pose of an earlier tier always wins.
+POSE_TIERS = ((0.2, 0.1), (0.05, 0.0), (0.0, 0.0))
 #: Pose searches per navigate_to_object: the first from the map as it is, then re-aimed on arrival.
 POSE_ATTEMPTS = 3
 #: Steps a walk round to another face of an opened receptacle may take: the faces of one piece of

@@ -177,6 +177,25 @@ def test_a_big_object_is_seen_by_its_near_part() -> None:
     assert abs(pose.x - 5.0) <= 0.75  # the near part, not the middle of a 6 m counter
 
 
+def test_a_shaker_behind_a_toaster_is_framed_only_when_no_sight_line_is_asked_for() -> None:
+    """short_dev 85: the map's one top height per cell puts a toaster's 1.15 m over a shaker whose top
+    5 cm it saw from afar; no pose passes the sight-line tiers, the blind tier still frames it."""
+    s = room()
+    counter = (0.0, 1.0, 1.4, 4.0)
+    s.box(counter, 0.94)
+    s.box((0.0, 0.5, 6.0, 1.0), 2.5)  # a wall south of the counter: the agent comes from the east
+    s.box((0.0, 4.0, 6.0, 4.5), 2.5)  # and north of it
+    s.box((0.2, 2.0, 1.4, 3.0), 1.15)  # a row of toasters along the counter's edge
+    shaker = (0.3, 2.45, 0.35, 2.5)
+    kw = dict(obstacle_height=s.height, start_xz=(4.0, 2.5), support=Support(counter, (0.0, 0.94)))
+    for visible in (0.2, 0.05):
+        assert interaction_pose(shaker, (1.0, 1.05), s.navgrid(), s.occ, s.grid, min_visible=visible, **kw) is None
+    blind = interaction_pose(shaker, (1.0, 1.05), s.navgrid(), s.occ, s.grid, min_visible=0.0, **kw)
+    assert blind is not None and blind.visible_fraction == 0.0 and blind.distance <= 1.5
+    u, v = project_centre(blind, (0.325, 1.025, 2.475))
+    assert abs(u) <= 1.0 and abs(v) <= 1.0  # in the frame
+
+
 def test_line_of_sight_keeps_the_pose_on_the_open_side_of_a_wall() -> None:
     s = room()
     s.box((3.0, 0.0, 3.1, 4.5), 2.5)  # a partition with a passage at the north end

@@ -378,6 +378,27 @@ def test_a_fridge_seen_from_its_side_is_looked_into_through_its_other_faces(monk
         assert (x0, x1, z0) == pytest.approx((2.41, 3.19, 10.05)) and z1 - z0 > 0.5
 
 
+def test_an_object_the_map_says_is_hidden_gets_a_pose_that_only_frames_it(monkeypatch: pytest.MonkeyPatch) -> None:
+    """short_dev 85: a pepper shaker behind a toaster had no pose in either sight-line tier, and the
+    agent gave up on it with 840 actions left; the last tier asks only that it be in the frame."""
+    from types import SimpleNamespace
+
+    import eif_agent.tools.session as session_module
+
+    s, _ = make_session()
+    shaker = _known("PepperShaker|1", (0.37, 7.72, 0.37, 7.75), (1.0, 1.05))
+    asked = []
+
+    def plan(*args, min_visible, margin, **kwargs):  # type: ignore[no-untyped-def]
+        asked.append((min_visible, margin))
+        return SimpleNamespace(pose=Pose(1.5, 7.5, 270.0, 30.0)) if min_visible == 0.0 else None
+
+    monkeypatch.setattr(session_module, "plan_interaction", plan)
+    found = s.interaction_pose(shaker)
+    assert found is not None and found[0] == Pose(1.5, 7.5, 270.0, 30.0)
+    assert asked == [(0.2, 0.1), (0.2, 0.1), (0.05, 0.0), (0.05, 0.0), (0.0, 0.0)]  # each tier: known floor, then unseen
+
+
 def test_opening_what_is_already_open_counts_as_found_open() -> None:
     """ "Already open" is the environment's answer to the question the agent asked: it is open, look in."""
     from .conftest import FRIDGE_SEED
