@@ -194,6 +194,19 @@ def test_grounding_fetches_back_from_the_appliance_and_skips_delivered_objects()
     assert ground_step(two, 4, [], only_first).done
 
 
+def test_a_knife_put_down_between_two_slicings_is_fetched_back_not_delivered() -> None:
+    """short_dev 29: the plan puts the knife on the counter after each slicing, so the first put looked
+    like a delivery, as the first of two apples on a table is, and the second slicing had no knife."""
+    plan = [Atomic("pickup", "Knife"), Atomic("slice", "Apple"), Atomic("put", "Knife", "CounterTop"),
+            Atomic("pickup", "Knife"), Atomic("slice", "Tomato"), Atomic("put", "Knife", "CounterTop")]
+    done = [PlanStep(index=1, text="", action="pickup", target="Knife_1"),
+            PlanStep(index=2, text="", action="slice", target="Apple_1"),
+            PlanStep(index=3, text="", action="put", target="Knife_1", receptacle="CounterTop_1")]
+    view = MapView(known_objects=[obj("Knife_1", dist=2.0), obj("CounterTop_1"), obj("Tomato_1")])
+    again = ground_step(plan, 3, done, view)
+    assert again.target == "Knife_1" and again.exclude == []
+
+
 def test_atomic_controller_passes_steps_whose_state_already_holds() -> None:
     c = AtomicController(use_embeddings=False)
     view = MapView(known_objects=[obj("Fridge_1", dist=0.5, is_open=True)], opened=["Fridge_1"], held="Apple_1")

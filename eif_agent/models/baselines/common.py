@@ -16,7 +16,8 @@ sense. It only does the bookkeeping any executor needs:
 - a pickup of a class *fetches back* the instance the agent itself put into an
   appliance earlier in the task (the potato it put in the microwave), and
   *skips* the instances it has already delivered to the place the plan puts
-  that class last (the first apple of "put two apples on the table").
+  that class last (the first apple of "put two apples on the table"), unless
+  the class is a tool the plan slices with (a knife put down between two slicings).
   The skipped handles travel in ``PlanStep.exclude`` so the controller does
   not walk back to them either.
 
@@ -121,11 +122,30 @@ def from_protos(protos: Sequence[Proto], roles: dict[str, Role], choose: Callabl
     return out
 
 
+def _tools(plan: Sequence[Atomic]) -> set[str]:
+    """Classes the plan slices with: a knife is put down between two slicings, never delivered."""
+    held: str | None = None
+    tools: set[str] = set()
+    for a in plan:
+        if a.action == "pickup":
+            held = a.obj
+        elif a.action == "put":
+            held = None
+        elif a.action == "slice" and held:
+            tools.add(held)
+    return tools
+
+
 def _placements(plan: Sequence[Atomic], k: int, done_steps: Sequence[PlanStep],
                 view: MapView) -> tuple[set[str], dict[str, str]]:
-    """(handles delivered to their final place, handles to fetch back → the receptacle they are in)."""
+    """(handles delivered to their final place, handles to fetch back → the receptacle they are in).
+
+    A tool is fetched back, never delivered: "slice the apple and the tomato" puts the knife on
+    the counter twice, and taking the first put for a delivery hid the only knife from the
+    second slicing (LLM-Planner searched the house for another one, short_dev 29).
+    """
     want = plan[k].obj
-    later = {a.recep for a in plan[k + 1:] if a.action == "put" and a.obj == want}
+    later = set() if want in _tools(plan) else {a.recep for a in plan[k + 1:] if a.action == "put" and a.obj == want}
     delivered: set[str] = set()
     fetch: dict[str, str] = {}
     for s in done_steps:
