@@ -274,10 +274,7 @@ class _RuleSet:
     # shared shorthands
     def targets(self, p: PddlParams) -> list[Meta]:
         """Every object that counts as "the target": ``object_target``, plus ``object_accepted``."""
-        names = p.object_target
-        if p.object_accepted.strip(", ") and names.strip(", "):  # an empty target already takes any object
-            names = f"{names},{p.object_accepted}"
-        return self.objects(names, _OBJ, sliced=p.object_sliced)
+        return self.objects(p.target_names, _OBJ, sliced=p.object_sliced)
 
     def parents(self, p: PddlParams) -> list[Meta]:
         return self.objects(p.parent_target, _RECEP)

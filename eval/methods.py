@@ -94,9 +94,7 @@ def goal_roles(params: Any) -> list[list[str]]:
     from eif_agent.eval.episodes import pddl_classes
 
     roles = []
-    accepted = getattr(params, "object_accepted", "")
-    objects = f"{params.object_target},{accepted}" if accepted and pddl_classes(params.object_target) else params.object_target
-    for value in (objects, params.mrecep_target, params.parent_target, params.toggle_target):
+    for value in (params.target_names, params.mrecep_target, params.parent_target, params.toggle_target):
         names = [as_basin(v) for v in pddl_classes(str(value))]
         if names:
             roles.append(list(dict.fromkeys(names)))

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -22,6 +23,7 @@ from eif_agent.envs.house.episodes import (
     parse_episode,
 )
 from eif_agent.envs.house.procedural import generate_house
+from eif_agent.envs.house.scene import House
 from eif_agent.errors import InvalidArgumentError, MalformedEpisodeError
 from eif_agent.eval.episodes import classify_group
 from eif_agent.eval.expert import run_expert
@@ -139,21 +141,28 @@ def test_words() -> None:
     assert words("SinkBasin") == "sink"
 
 
-def test_a_request_for_some_light_accepts_every_lamp_in_the_house() -> None:
-    """ "Give me some light" names no lamp: the goal must not single one out (seed 1 once asked for a
-    FloorLamp where the agent rightly lit a DeskLamp)."""
+def _drafts(sampler: Any, seeds: int) -> Iterator[tuple[House, Any, Any]]:
+    """(house, facts, draft) for each normal house seed below ``seeds`` where ``sampler`` drafts one."""
     import numpy as np
 
     from eif_agent.envs.house.catalog import default_catalog
-    from eif_agent.eval.generate import LAMPS, Facts, _abstract_read
+    from eif_agent.eval.generate import Facts
 
-    checked = 0
-    for seed in range(40):
+    for seed in range(seeds):
         house = generate_house(seed=seed, scale="normal")
         facts = Facts(house, default_catalog())
-        draft = _abstract_read(np.random.default_rng(seed), facts)
-        if draft is None:
-            continue
+        draft = sampler(np.random.default_rng(seed), facts)
+        if draft is not None:
+            yield house, facts, draft
+
+
+def test_a_request_for_some_light_accepts_every_lamp_in_the_house() -> None:
+    """ "Give me some light" names no lamp: the goal must not single one out (seed 1 once asked for a
+    FloorLamp where the agent rightly lit a DeskLamp)."""
+    from eif_agent.eval.generate import LAMPS, _abstract_read
+
+    checked = 0
+    for _, facts, draft in _drafts(_abstract_read, 40):
         lamps = [t.strip() for t in draft.params.toggle_target.split(",")]
         assert lamps == facts.present(LAMPS)
         checked += len(lamps) > 1
@@ -164,19 +173,11 @@ def test_a_tidy_request_accepts_every_small_thing_the_box_takes() -> None:
     """ "Put the small things lying around into a box" names none of them: boxing a remote control
     the generator did not draw must count (``val_abstract_large_s3:33`` once failed for it), while
     the expert still boxes only the two drawn things."""
-    import numpy as np
-
-    from eif_agent.envs.house.catalog import default_catalog
     from eif_agent.eval.expert import ExpertGoal
-    from eif_agent.eval.generate import SMALL_THINGS, Facts, _abstract_tidy
+    from eif_agent.eval.generate import SMALL_THINGS, _abstract_tidy
 
     checked = 0
-    for seed in range(60):
-        house = generate_house(seed=seed, scale="normal")
-        facts = Facts(house, default_catalog())
-        draft = _abstract_tidy(np.random.default_rng(seed), facts)
-        if draft is None:
-            continue
+    for house, facts, draft in _drafts(_abstract_tidy, 60):
         drawn = [t.strip() for t in draft.params.object_target.split(",")]
         accepted = [t.strip() for t in draft.params.object_accepted.split(",") if t.strip()]
         assert len(drawn) == 2 and not set(drawn) & set(accepted)

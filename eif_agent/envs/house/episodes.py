@@ -53,6 +53,16 @@ class PddlParams:
     #: ``object_target`` holds the ones the expert moves). Not in the benchmark's files.
     object_accepted: str = ""
 
+    @property
+    def target_names(self) -> str:
+        """``object_target`` with ``object_accepted`` joined on, as one comma list.
+
+        An empty target stays empty: it already takes any object.
+        """
+        if self.object_accepted.strip(", ") and self.object_target.strip(", "):
+            return f"{self.object_target},{self.object_accepted}"
+        return self.object_target
+
 
 @dataclass(frozen=True)
 class PlanStep:

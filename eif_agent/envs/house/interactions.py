@@ -19,7 +19,7 @@ from __future__ import annotations
 import itertools
 import math
 
-from eif_agent.envs.house.catalog import BASIN_OF
+from eif_agent.envs.house.catalog import as_basin
 from eif_agent.envs.house.scene import SceneObject
 from eif_agent.envs.house.world import World
 
@@ -84,9 +84,10 @@ def basin_of(world: World, receptacle_id: str) -> str:
     ALFRED's plans and goals. The part covers most of the sink's top, so a put
     placed on the sink itself found no room and always failed.
     """
-    if world.objects[receptacle_id].object_type.lower() not in BASIN_OF:
+    otype = world.objects[receptacle_id].object_type
+    basin = as_basin(otype)
+    if basin == otype:
         return receptacle_id
-    basin = BASIN_OF[world.objects[receptacle_id].object_type.lower()]
     parts = [c for c in world.children(receptacle_id) if world.objects[c].object_type == basin]
     return parts[0] if parts else receptacle_id
 
