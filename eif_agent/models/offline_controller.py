@@ -412,7 +412,14 @@ class OfflineController:
         return Action(kind="done", reason=f"no {target} on the map, nothing left to open or explore")
 
     def _look_in(self, box: KnownObjectView, why: str, view: MapView) -> Action:
-        """Open ``box`` if it is in reach, else walk to it first."""
-        if view.reachable(box.handle, self.reach_m):
+        """Open ``box`` if it is in reach or the walk to it just arrived, else walk to it first.
+
+        Why "just arrived": the pose search's reach is the word, as for any
+        interaction. A doorway's footprint can stay past our reach margin from
+        its best pose, and asking to walk again "arrived" at once, forever
+        (300 zero-step decisions on short_dev 30 until the call limit).
+        """
+        arrived = self._last == ("navigate", box.handle) and view.last_action_success is True
+        if arrived or view.reachable(box.handle, self.reach_m):
             return Action(kind="open", target=box.handle, reason=why)
         return Action(kind="navigate", target=box.handle, reason=why + "; walk to it first")

@@ -171,6 +171,24 @@ def test_a_closed_door_is_opened_when_nothing_is_left(controller: OfflineControl
     assert (act.kind, act.target) == ("open", "Doorway_1")
 
 
+def test_a_walk_that_arrived_short_of_reach_is_followed_by_the_open(controller: OfflineController) -> None:
+    """The walk's "arrived" is the word: walking again would arrive at once, forever (short_dev 30)."""
+    mv = MapView(known_objects=[obj("Doorway_1", 2.5)], step=3)
+    act = controller.act(step("navigate", "Bed"), [], mv)
+    assert (act.kind, act.target) == ("navigate", "Doorway_1")
+    arrived = mv.model_copy(update={"last_action_success": True})
+    act = controller.act(step("navigate", "Bed"), [], arrived)
+    assert (act.kind, act.target) == ("open", "Doorway_1")
+    kinds = []
+    for _ in range(6):  # every open fails (it is no door): the search gives it up within a few decisions
+        ok = act.kind == "navigate"  # walks arrive at once, opens fail
+        act = controller.act(step("navigate", "Bed"), [], mv.model_copy(update={"last_action_success": ok}))
+        kinds.append(act.kind)
+        if act.kind == "done":
+            break
+    assert kinds[-1] == "done" and "nothing left" in act.reason, kinds
+
+
 def test_done_and_nothing_left(controller: OfflineController) -> None:
     assert controller.act(PlanStep(index=5, text="Step 5. Task completed.", action="done", done=True), [],
                           MapView()).kind == "done"
