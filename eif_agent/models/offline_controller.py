@@ -72,6 +72,7 @@ FAIL_LIMIT = 2
 #: first when it is this near (m, to its footprint): looking costs a few actions from here, and a pot
 #: left in the fridge was otherwise checked only once the whole house was explored.
 NEARBY_OPEN_M = 1.5
+REWALK_LIMIT = 3
 _STATE_ACTIONS = frozenset({"open", "close", "toggle_on", "toggle_off"})
 
 SubAction = tuple[str, str | None]
@@ -127,11 +128,13 @@ class OfflineController:
         self._failed: dict[tuple[str, Any], int] = {}
         self._open: dict[str, bool] = {}  # handle -> open, from this controller's own opens and closes
         self._refaced: set[tuple[str, Any]] = set()  # failed interactions already retried after re-facing
+        self._rewalked: list[str] = []  # given-up walks tried again after the search ran dry
 
     def reset(self) -> None:
         """Forget sub-plan progress and failed search moves (a new episode)."""
         self._key, self._index, self._pending, self._failures = None, 0, None, 0
         self._last, self._failed, self._open, self._refaced = None, {}, {}, set()
+        self._rewalked = []
 
     # --------------------------------------------------------------- main
     def act(self, step: PlanStep, frontiers: Sequence[Any], map_view: MapView) -> Action:
@@ -186,7 +189,7 @@ class OfflineController:
                 if not map_view.reachable(holder.handle, self.reach_m):
                     return Action(kind="navigate", target=holder.handle, reason=f"walk back to {holder.handle}")
                 return self._interact(kind, str(target), final, step, map_view)
-            return self._search(handle_class(target or ""), step.alternatives, frontiers, map_view)
+            return self._search(handle_class(target or ""), step.alternatives, frontiers, map_view, exclude=step.exclude)
         shut = self._shut_in(obj, map_view)
         if shut is not None and kind in ("navigate", "pickup", "put", "slice", "toggle_on", "toggle_off"):
             # seen inside a receptacle that is closed now (the plate in the microwave just used to heat):
@@ -202,11 +205,14 @@ class OfflineController:
             if others:
                 obj = others[0]  # another instance of the class may be reachable
             else:
-                self._failed.pop(("navigate", obj.handle), None)  # look from elsewhere, then try again
                 explore = self._explore(handle_class(obj.handle), step.alternatives, frontiers, map_view,
                                         why=f"no pose reaches {obj.handle} yet")
                 if explore is not None:
+                    self._failed.pop(("navigate", obj.handle), None)  # look from elsewhere, then try again
                     return explore
+                # nowhere left to look from: what is left to open, then a bounded re-walk, then done
+                return self._search(handle_class(obj.handle), step.alternatives, frontiers, map_view,
+                                    exclude=step.exclude)
         if kind != "navigate" and self._failed.get((kind, obj.handle), 0) > FAIL_LIMIT:
             # the same interaction keeps failing and no other instance is known: hand back to the planner,
             # which grounds around the unusable object or gives up, instead of burning the failure budget
@@ -389,8 +395,10 @@ class OfflineController:
         best = max(scores, key=lambda i: (scores[i], -i))
         return Action(kind="explore", frontier_id=best, reason=f"{why}; frontier {best} scores {scores[best]:.3f}")
 
-    def _search(self, target: str, alternatives: Sequence[str], frontiers: Sequence[Any], view: MapView) -> Action:
-        """Find an unseen target: open what can hold it at hand, else where it is usually kept, else explore."""
+    def _search(self, target: str, alternatives: Sequence[str], frontiers: Sequence[Any], view: MapView,
+                exclude: Sequence[str] = ()) -> Action:
+        """Find an unseen target: open what can hold it at hand, else where it is usually kept, else explore;
+        with nothing left, walk once more to an instance whose walks were given up (see :meth:`_rewalk`)."""
         usual = self.hidden_in(target, alternatives, view)
         box = self.hidden_in(target, alternatives, view, usual=False)
         if box is not None and box.distance_m <= NEARBY_OPEN_M and (usual is None or box.handle != usual.handle):
@@ -409,7 +417,38 @@ class OfflineController:
         if doors:  # a closed door hides the rest of the house: no frontier shows behind it
             why = f"{target} is not on the map and nothing is left to explore; {doors[0].handle} may lead on"
             return self._look_in(doors[0], why, view)
+        rewalk = self._rewalk((target, *alternatives), view, exclude)
+        if rewalk is not None:
+            return rewalk
         return Action(kind="done", reason=f"no {target} on the map, nothing left to open or explore")
+
+    def _rewalk(self, classes: Sequence[str], view: MapView, exclude: Sequence[str]) -> Action | None:
+        """Walk again to a seen instance of ``classes`` whose walks were given up, up to
+        :data:`REWALK_LIMIT` rounds per handle.
+
+        Why: a walk that "arrived but it is not in view" is given up after
+        :data:`FAIL_LIMIT` tries, and the planner then grounds around that
+        handle, so the search looks for another instance, explores and opens
+        what is left. By then the map has grown, and each failed walk marked
+        the spots that did not show the thing (the session's blind spots), so
+        the pose search picks others. A pepper shaker behind a toaster, seen
+        across the kitchen, was given up with 736 actions left (short_dev 32);
+        LLM-Planner*'s blind retries got there on the tenth walk. Only as the
+        last resort, so it costs nothing while the search has anywhere else to
+        go, and bounded, so a thing no pose shows does not eat the budget.
+        """
+        for c in classes:
+            for o in view.of_type(c, exclude):
+                key = ("navigate", o.handle)
+                if self._rewalked.count(o.handle) >= REWALK_LIMIT or not self._given_up(key) \
+                        or self._given_up(("put", o.handle), ("open", o.handle)):
+                    continue
+                self._rewalked.append(o.handle)
+                self._failed.pop(key, None)
+                return Action(kind="navigate", target=o.handle,
+                              reason=f"nothing left to search; the map has grown since the walks to {o.handle} "
+                                     "were given up: try again")
+        return None
 
     def _look_in(self, box: KnownObjectView, why: str, view: MapView) -> Action:
         """Open ``box`` if it is in reach or the walk to it just arrived, else walk to it first.

@@ -7,7 +7,7 @@ import pytest
 
 from eif_agent.mapping.frontiers import Frontier
 from eif_agent.models.base import FrontierView, KnownObjectView, MapView, PlanStep
-from eif_agent.models.offline_controller import OfflineController
+from eif_agent.models.offline_controller import FAIL_LIMIT, REWALK_LIMIT, OfflineController
 
 
 @pytest.fixture()
@@ -187,6 +187,36 @@ def test_a_walk_that_arrived_short_of_reach_is_followed_by_the_open(controller: 
         if act.kind == "done":
             break
     assert kinds[-1] == "done" and "nothing left" in act.reason, kinds
+
+
+def test_a_given_up_walk_is_tried_again_when_the_search_runs_dry(controller: OfflineController, embedder) -> None:
+    """The map grew since the walks were given up, and each failed walk marks the poses that did not
+    show it: a pepper shaker behind a toaster got its pose on the tenth walk (short_dev 32)."""
+    mv = MapView(known_objects=[obj("PepperShaker_1", 3.0)], step=3)
+    act = controller.act(step("navigate", "PepperShaker_1"), [], mv)
+    assert (act.kind, act.target) == ("navigate", "PepperShaker_1")
+
+    def failed(frontiers: list[FrontierView]) -> MapView:  # what the graph feeds back after a failed walk
+        return mv.model_copy(update={"last_action_success": False, "unusable": controller.unusable(),
+                                     "frontiers": frontiers})
+
+    views = [FrontierView(id=0, label="A", centroid_xz=(0, 0), size=60, distance_m=2.0)]
+    for _ in range(FAIL_LIMIT + 1):  # given up; while a frontier is left, it is explored instead
+        act = controller.act(step("navigate", "PepperShaker"), [frontier(0, tokens_of(embedder, ["Sofa"]))],
+                             failed(views))
+        if act.kind == "explore":
+            break
+    assert act.kind == "explore", act
+    rewalks, kinds = 0, []
+    for _ in range(40):  # nothing left: a few more rounds of walks, then done
+        act = controller.act(step("navigate", "PepperShaker"), [], failed([]))
+        kinds.append(act.kind)
+        if act.kind == "done":
+            break
+        assert (act.kind, act.target) == ("navigate", "PepperShaker_1"), act
+        rewalks += "try again" in act.reason
+    assert act.kind == "done" and "nothing left" in act.reason, kinds
+    assert rewalks == REWALK_LIMIT, kinds
 
 
 def test_done_and_nothing_left(controller: OfflineController) -> None:

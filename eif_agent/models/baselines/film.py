@@ -237,8 +237,11 @@ class FilmController(AtomicController):
     def _openable_closed(self, o: KnownObjectView, view: MapView) -> bool:
         return o.is_open is False and o.handle not in view.searched
 
-    def _search(self, target: str, alternatives: Sequence[str], frontiers: Sequence[Any], view: MapView) -> Action:
-        """FILM's search goal for a class not on the map (module docstring, steps 1-3)."""
+    def _search(self, target: str, alternatives: Sequence[str], frontiers: Sequence[Any], view: MapView,
+                exclude: Sequence[str] = ()) -> Action:
+        """FILM's search goal for a class not on the map (module docstring, steps 1-3).
+
+        ``exclude`` is unused: FILM's search has no re-walk of given-up handles (ours' last resort)."""
         targets = [c for c in (target, *alternatives) if c]
         strong: list[tuple[float, KnownObjectView]] = []  # P(support) >= MIN_SUPPORT_P
         weak: list[tuple[float, KnownObjectView]] = []
