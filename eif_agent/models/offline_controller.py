@@ -42,6 +42,7 @@ frontiers and the :class:`~eif_agent.models.base.MapView`.
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Sequence
 from typing import Any
 
@@ -72,6 +73,8 @@ FAIL_LIMIT = 2
 #: first when it is this near (m, to its footprint): looking costs a few actions from here, and a pot
 #: left in the fridge was otherwise checked only once the whole house was explored.
 NEARBY_OPEN_M = 1.5
+#: Rounds of walks to a given-up instance once the search has nothing else left (see ``_rewalk``):
+#: each failed walk steers the next pose away from where it did not show, so a few rounds can reach it.
 REWALK_LIMIT = 3
 _STATE_ACTIONS = frozenset({"open", "close", "toggle_on", "toggle_off"})
 
@@ -128,13 +131,13 @@ class OfflineController:
         self._failed: dict[tuple[str, Any], int] = {}
         self._open: dict[str, bool] = {}  # handle -> open, from this controller's own opens and closes
         self._refaced: set[tuple[str, Any]] = set()  # failed interactions already retried after re-facing
-        self._rewalked: list[str] = []  # given-up walks tried again after the search ran dry
+        self._rewalked: Counter[str] = Counter()  # handle -> rounds of walks tried again after the search ran dry
 
     def reset(self) -> None:
         """Forget sub-plan progress and failed search moves (a new episode)."""
         self._key, self._index, self._pending, self._failures = None, 0, None, 0
         self._last, self._failed, self._open, self._refaced = None, {}, {}, set()
-        self._rewalked = []
+        self._rewalked = Counter()
 
     # --------------------------------------------------------------- main
     def act(self, step: PlanStep, frontiers: Sequence[Any], map_view: MapView) -> Action:
@@ -398,7 +401,7 @@ class OfflineController:
     def _search(self, target: str, alternatives: Sequence[str], frontiers: Sequence[Any], view: MapView,
                 exclude: Sequence[str] = ()) -> Action:
         """Find an unseen target: open what can hold it at hand, else where it is usually kept, else explore;
-        with nothing left, walk once more to an instance whose walks were given up (see :meth:`_rewalk`)."""
+        with nothing left, walk again to an instance whose walks were given up (see :meth:`_rewalk`)."""
         usual = self.hidden_in(target, alternatives, view)
         box = self.hidden_in(target, alternatives, view, usual=False)
         if box is not None and box.distance_m <= NEARBY_OPEN_M and (usual is None or box.handle != usual.handle):
@@ -440,10 +443,10 @@ class OfflineController:
         for c in classes:
             for o in view.of_type(c, exclude):
                 key = ("navigate", o.handle)
-                if self._rewalked.count(o.handle) >= REWALK_LIMIT or not self._given_up(key) \
+                if self._rewalked[o.handle] >= REWALK_LIMIT or not self._given_up(key) \
                         or self._given_up(("put", o.handle), ("open", o.handle)):
                     continue
-                self._rewalked.append(o.handle)
+                self._rewalked[o.handle] += 1
                 self._failed.pop(key, None)
                 return Action(kind="navigate", target=o.handle,
                               reason=f"nothing left to search; the map has grown since the walks to {o.handle} "
