@@ -77,7 +77,8 @@ def _view(ctx: AgentContext, state: AgentState, frontiers: list[Any] | None = No
     unusable = getattr(ctx.controller, "unusable", None)
     view = MapView.from_map(
         s.map, frontiers, s.pose, held=s.held_handle, opened=sorted(s.open_now), toggled_on=sorted(s.toggled_on),
-        step=s.counters()["steps"], exhausted=not frontiers, unusable=unusable() if callable(unusable) else (),
+        step=s.counters()["steps"], exhausted=not any(getattr(f, "kind", "boundary") == "boundary" for f in frontiers),
+        unusable=unusable() if callable(unusable) else (),
         last_action_success=None if not last else bool(last.get("ok")),
     )
     return view, frontiers

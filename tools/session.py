@@ -61,6 +61,7 @@ from eif_agent.mapping.navigation import (
 from eif_agent.mapping.objects import OPENABLE_RECEPTACLES, KnownObject
 from eif_agent.mapping.poses import InteractionPose, Support, box_entry, plan_interaction
 from eif_agent.mapping.semantic_map import SemanticMap
+from eif_agent.mapping.surfaces import extract_surface_frontiers
 from eif_agent.perception.attention import RegionAttention
 from eif_agent.perception.base import FeatureExtractor
 
@@ -79,6 +80,9 @@ SAME_FRONTIER_M = 0.5
 #: more), which in a large house is often the only way on: without it the agent calls a house
 #: explored while whole rooms lie behind the doors it saw.
 FALLBACK_FRACTIONS = (0.4, 0.15)
+#: Ids of surface frontiers (mapping/surfaces.py) count from here, so they never clash with the floor
+#: frontiers' ids (a controller names a frontier by id alone).
+SURFACE_FIRST_ID = 100_000
 #: (share of the target's box a pose must see, margin kept inside the reach), tried in turn. The
 #: first is the pose search's own; the second admits a sliver seen from the very edge of reach:
 #: an object in a niche (a microwave between two walls of a rebuilt house) shows one side from a few
@@ -429,6 +433,7 @@ class AgentSession:
     extractor: FeatureExtractor | None = None
     attention: RegionAttention | None = None
     tracker: FrontierTracker = field(default_factory=FrontierTracker)
+    surface_tracker: FrontierTracker = field(default_factory=lambda: FrontierTracker(first_id=SURFACE_FIRST_ID))
     navigator: Navigator = field(default_factory=Navigator)
     held: str | None = None  # objectId of what the agent holds, from its own inventory
     targets: tuple[str, ...] = ()
@@ -677,6 +682,10 @@ class AgentSession:
         not clear it) and those walked to twice already (by id or by place,
         :data:`SAME_FRONTIER_M`). When none passes the
         paper's size threshold, smaller ones are tried (:data:`FALLBACK_FRACTIONS`).
+        When no floor frontier is left at all, the surface frontiers are the
+        list (``kind="surface"``, :func:`extract_surface_frontiers`): spots
+        from which a furniture top never seen would show, under the same
+        walk-count rules.
         """
         m = self.map
         # Asked twice without a map update in between (a controller looks, then the
@@ -690,8 +699,12 @@ class AgentSession:
         navgrid = self.navgrid()
         cost = path_cost_field(navgrid, (self.pose.x, self.pose.z), tight_penalty=self.navigator.tight_penalty)
         base = self.tracker.extract_kwargs.get("min_cells") or paper_min_area(m.grid.resolution)
-        for fraction in (None, *FALLBACK_FRACTIONS):
-            if fraction is not None:
+        passes: tuple[float | str | None, ...] = (None, *FALLBACK_FRACTIONS, "surface")
+        for fraction in passes:
+            if fraction == "surface":
+                found = extract_surface_frontiers(m.explored, m.occupancy, m.height, m.grid)
+                tracked = self.surface_tracker.assign(found, m.grid)
+            elif isinstance(fraction, float):
                 found = extract_frontiers(m.explored, m.occupancy, m.grid, min_cells=base * fraction)
                 tracked = self.tracker.assign(found, m.grid)
             else:

@@ -292,6 +292,10 @@ class EIFToolkit(BaseToolkit):
             near_txt = ""
             if near is not None and ((near.x - x) ** 2 + (near.z - z) ** 2) ** 0.5 <= 2.0:
                 near_txt = f", near {near.handle}"
+            if f.kind == "surface":  # a look spot: its size is floor to stand on, not a width of border
+                lines.append(f"- id {f.id}: {f.distance_m or 0.0:.1f} m walk, at ({x:.1f}, {z:.1f}), "
+                             f"a surface not yet seen from close by{near_txt}")
+                continue
             lines.append(f"- id {f.id}: {f.distance_m or 0.0:.1f} m walk, at ({x:.1f}, {z:.1f}), "
                          f"about {f.size * res:.1f} m wide{near_txt}")
         return lines
@@ -335,7 +339,9 @@ class EIFToolkit(BaseToolkit):
             text = ("No frontiers left to walk to: the reachable house looks explored (or the rest is out of "
                     "sight). Use describe_map for what is known; open receptacles to look inside them.")
         else:
-            text = (f"{len(frontiers)} frontiers (edges of the explored area), nearest first:\n"
+            what = ("spots to look at furniture tops not yet seen from close by (the floor is explored)"
+                    if all(f.kind == "surface" for f in frontiers) else "edges of the explored area")
+            text = (f"{len(frontiers)} frontiers ({what}), nearest first:\n"
                     + "\n".join(self._frontier_lines(frontiers, known))
                     + "\nCall navigate_to_frontier(frontier_id) to explore one.")
         return text, {"frontiers": self._frontier_dicts(frontiers), "pose": s.pose}

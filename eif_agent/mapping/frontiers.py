@@ -48,7 +48,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from scipy import ndimage
@@ -64,6 +64,7 @@ PAPER_RESOLUTION = 0.05
 DEFAULT_FILL_GAPS_M = 0.30
 _EIGHT = np.ones((3, 3), dtype=bool)
 
+FrontierKind = Literal["boundary", "surface"]
 FeaturesAt = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
@@ -79,6 +80,9 @@ class Frontier:
     ``id`` is stable across steps when a :class:`FrontierTracker` assigned it
     (a bare :func:`extract_frontiers` numbers by rank). ``label`` ("A", "B", …)
     is the letter by current rank, for prompts, and changes between steps.
+    ``kind`` is ``"boundary"`` for these, ``"surface"`` for the look spots of
+    :mod:`eif_agent.mapping.surfaces` (an unseen furniture top; the floor
+    there is already seen).
     ``centroid_cell`` is the (row, col) of ``centroid_xz``: the authors'
     controller prompt lists frontiers as ``A. [r, c]``. ``cells`` are the
     undilated frontier cells, row-major, on the cleaned map (so a cell may be
@@ -99,6 +103,7 @@ class Frontier:
     size: int
     tokens: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), np.float32), repr=False)
     distance_m: float | None = None
+    kind: FrontierKind = "boundary"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe summary: the arrays become a bbox and a token count."""
@@ -116,6 +121,7 @@ class Frontier:
             "bbox_cells": bbox,  # [row_min, col_min, row_max, col_max], inclusive
             "n_tokens": int(self.tokens.shape[0]),
             "distance_m": None if self.distance_m is None else round(float(self.distance_m), 3),
+            "kind": self.kind,
         }
 
 
@@ -348,12 +354,12 @@ class FrontierTracker:
     ones only now and then; without the memory each return was a new id, so a
     controller holding "frontier 12" found it gone, and walk counts by id
     restarted. The last ``keep_retired`` are remembered. Only frontiers that
-    match nothing get fresh ids from a counter; an id is never handed to a
-    frontier elsewhere.
+    match nothing get fresh ids from a counter (starting at ``first_id``); an
+    id is never handed to a frontier elsewhere.
     """
 
     def __init__(self, match_radius_m: float = 1.0, touch_cells: int = 2, keep_retired: int = 64,
-                 **extract_kwargs: Any) -> None:
+                 first_id: int = 0, **extract_kwargs: Any) -> None:
         self.match_radius_m = match_radius_m
         self.touch_cells = touch_cells
         self.keep_retired = keep_retired
@@ -361,7 +367,7 @@ class FrontierTracker:
         self.frontiers: list[Frontier] = []
         self.retired: list[Frontier] = []
         self._grid: MapGrid | None = None
-        self._next_id = 0
+        self._next_id = first_id  # a second tracker (surface frontiers) counts from elsewhere: ids never clash
 
     def reset(self) -> None:
         """Forget the previous frontiers (a new episode); ids keep counting up."""

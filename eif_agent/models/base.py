@@ -155,6 +155,8 @@ class FrontierView(BaseModel):
     size: int
     distance_m: float
     relevance: float | None = None
+    kind: Literal["boundary", "surface"] = "boundary"
+    """``surface``: a spot to look at a furniture top never seen from close by (the floor is seen)."""
 
 
 class MapView(BaseModel):
@@ -210,8 +212,13 @@ class MapView(BaseModel):
         return obj is not None and obj.distance_m <= reach_m
 
     def exploration_done(self) -> bool:
-        """The caller says so, or no frontier is left after the first step."""
-        return self.exhausted or (self.step > 0 and not self.frontiers)
+        """The caller says so, or no floor frontier is left after the first step.
+
+        Surface frontiers do not count: the house is explored, they are places
+        to look more closely, and a planner that waited for them before
+        substituting an absent class would spend the budget on them first.
+        """
+        return self.exhausted or (self.step > 0 and not any(f.kind == "boundary" for f in self.frontiers))
 
     # ------------------------------------------------------ construction
     @classmethod
@@ -269,6 +276,7 @@ class MapView(BaseModel):
             fviews.append(FrontierView(
                 id=int(f.id), label=str(f.label), size=int(f.size), distance_m=round(dist, 3),
                 centroid_xz=(round(float(f.centroid_xz[0]), 3), round(float(f.centroid_xz[1]), 3)),
+                kind=getattr(f, "kind", "boundary"),
             ))
         held_h = handle(held) if held else None
         view = cls(
@@ -290,6 +298,7 @@ class MapView(BaseModel):
         if self.frontiers:
             lines.append("Frontiers: " + "; ".join(
                 f"{f.label}. ({f.centroid_xz[0]:.1f}, {f.centroid_xz[1]:.1f}) {f.distance_m:.1f} m"
+                + (" (a surface not yet seen from close by)" if f.kind == "surface" else "")
                 for f in self.frontiers))
         else:
             lines.append("Frontiers: none.")

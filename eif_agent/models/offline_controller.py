@@ -28,8 +28,10 @@ stay there". This backend decides the same thing by rule:
   features come from the same encoder, so the space is shared). With no
   frontier left, any seen unopened receptacle that *can* hold it is opened
   (a cup left in the microwave), then a seen closed door (rooms behind a
-  closed door show no frontier). With nothing left to open or explore it says ``done`` with
-  the reason.
+  closed door show no frontier), then a bounded re-walk to instances given
+  up on, then the *surface frontiers* (spots to look at a counter or table
+  top the map never saw, mapping/surfaces.py). With nothing left to open or
+  explore it says ``done`` with the reason.
 
 Progress through a sub-plan is the only state: the controller advances when
 the caller reports (``MapView.last_action_success``) that the action it
@@ -76,6 +78,12 @@ NEARBY_OPEN_M = 1.5
 #: Rounds of walks to a given-up instance once the search has nothing else left (see ``_rewalk``):
 #: each failed walk steers the next pose away from where it did not show, so a few rounds can reach it.
 REWALK_LIMIT = 3
+#: Surface frontiers (furniture tops never seen from close by) looked at per searched class, best first.
+#: Few, because they come after everything else: a thing that is not in the house at all would
+#: otherwise send the agent round every counter (15 walks, 490 actions, for an absent plate in
+#: val_abstract_large_s3:13), and a planner that re-plans only when the search gives up would get
+#: its turn too late.
+SURFACE_LOOK_LIMIT = 3
 _STATE_ACTIONS = frozenset({"open", "close", "toggle_on", "toggle_off"})
 
 SubAction = tuple[str, str | None]
@@ -117,8 +125,10 @@ class OfflineController:
     """Rule-based :class:`~eif_agent.models.base.Controller` (see module docstring). Deterministic."""
 
     def __init__(self, *, embedder: Any | None = None, reach_m: float = DEFAULT_REACH_M,
-                 distance_weight: float = DISTANCE_WEIGHT, use_embeddings: bool = True) -> None:
+                 distance_weight: float = DISTANCE_WEIGHT, use_embeddings: bool = True,
+                 surface_looks: int = SURFACE_LOOK_LIMIT) -> None:
         self.embedder = embedder
+        self.surface_looks = surface_looks  # surface frontiers looked at per searched class (0: none)
         self.reach_m = reach_m
         self.distance_weight = distance_weight
         self.use_embeddings = use_embeddings
@@ -132,12 +142,14 @@ class OfflineController:
         self._open: dict[str, bool] = {}  # handle -> open, from this controller's own opens and closes
         self._refaced: set[tuple[str, Any]] = set()  # failed interactions already retried after re-facing
         self._rewalked: Counter[str] = Counter()  # handle -> rounds of walks tried again after the search ran dry
+        self._surface_looks: dict[str, set[int]] = {}  # searched class -> surface frontier ids walked to
 
     def reset(self) -> None:
         """Forget sub-plan progress and failed search moves (a new episode)."""
         self._key, self._index, self._pending, self._failures = None, 0, None, 0
         self._last, self._failed, self._open, self._refaced = None, {}, {}, set()
         self._rewalked = Counter()
+        self._surface_looks = {}
 
     # --------------------------------------------------------------- main
     def act(self, step: PlanStep, frontiers: Sequence[Any], map_view: MapView) -> Action:
@@ -389,10 +401,17 @@ class OfflineController:
         return out
 
     def _explore(self, target: str, alternatives: Sequence[str], frontiers: Sequence[Any], view: MapView,
-                 why: str) -> Action | None:
-        """Explore the best-scoring frontier for the target, or None when none is left."""
+                 why: str, kind: str = "boundary") -> Action | None:
+        """Explore the best-scoring frontier of ``kind`` for the target, or None when none is left.
+
+        ``kind="surface"``: the look spots of furniture tops never seen (mapping/surfaces.py), which
+        :meth:`_search` visits only once nothing else is left.
+        """
+        kinds = {int(f.id): getattr(f, "kind", "boundary") for f in frontiers}
+        kinds.update({f.id: f.kind for f in view.frontiers})
         scores = self.frontier_scores([c for c in (target, *alternatives) if c], frontiers, view)
-        scores = {i: v for i, v in scores.items() if not self._given_up(("explore", i))}
+        scores = {i: v for i, v in scores.items()
+                  if kinds.get(i, "boundary") == kind and not self._given_up(("explore", i))}
         if not scores:
             return None
         best = max(scores, key=lambda i: (scores[i], -i))
@@ -401,7 +420,8 @@ class OfflineController:
     def _search(self, target: str, alternatives: Sequence[str], frontiers: Sequence[Any], view: MapView,
                 exclude: Sequence[str] = ()) -> Action:
         """Find an unseen target: open what can hold it at hand, else where it is usually kept, else explore;
-        with nothing left, walk again to an instance whose walks were given up (see :meth:`_rewalk`)."""
+        with nothing left, walk again to an instance whose walks were given up (see :meth:`_rewalk`), then
+        look at the furniture tops never seen from close by (surface frontiers)."""
         usual = self.hidden_in(target, alternatives, view)
         box = self.hidden_in(target, alternatives, view, usual=False)
         if box is not None and box.distance_m <= NEARBY_OPEN_M and (usual is None or box.handle != usual.handle):
@@ -423,7 +443,33 @@ class OfflineController:
         rewalk = self._rewalk((target, *alternatives), view, exclude)
         if rewalk is not None:
             return rewalk
+        surface = self._look_at_surface(target, alternatives, frontiers, view)
+        if surface is not None:
+            return surface
         return Action(kind="done", reason=f"no {target} on the map, nothing left to open or explore")
+
+    def _look_at_surface(self, target: str, alternatives: Sequence[str], frontiers: Sequence[Any],
+                         view: MapView) -> Action | None:
+        """Walk to the best surface frontier not walked to for this class yet, up to ``surface_looks``
+        (:data:`SURFACE_LOOK_LIMIT` by default).
+
+        Only for things that can be picked up: those lie on tops. Furniture and appliances (an armchair,
+        a microwave) show from across the room, so an unseen one is not on a counter.
+        """
+        cat = default_catalog()
+        if not any(c in cat and cat.get(c).pickupable for c in (target, *alternatives)):
+            return None
+        looked = self._surface_looks.setdefault(target, set())
+        if len(looked) >= self.surface_looks:
+            return None
+        fresh = [f for f in frontiers if int(f.id) not in looked]
+        views = view.model_copy(update={"frontiers": [f for f in view.frontiers if f.id not in looked]})
+        act = self._explore(target, alternatives, fresh, views, kind="surface",
+                            why=f"{target} is not on the map and nothing is left to explore or open; "
+                                "look at a furniture top not yet seen from close by")
+        if act is not None and act.frontier_id is not None:
+            looked.add(act.frontier_id)
+        return act
 
     def _rewalk(self, classes: Sequence[str], view: MapView, exclude: Sequence[str]) -> Action | None:
         """Walk again to a seen instance of ``classes`` whose walks were given up, up to

@@ -269,7 +269,8 @@ def test_to_dict_is_json_and_small() -> None:
     (f,) = fan_through_door(room(0.05, gap_m=0.9)).frontiers()
     d = f.to_dict()
     json.dumps(d)
-    assert set(d) == {"id", "label", "centroid_xz", "centroid_cell", "size", "bbox_cells", "n_tokens", "distance_m"}
+    assert set(d) == {"id", "label", "centroid_xz", "centroid_cell", "size", "bbox_cells", "n_tokens", "distance_m", "kind"}
+    assert d["kind"] == "boundary"
     assert d["n_tokens"] == 0 and d["distance_m"] is None
     assert not f.cells.flags.writeable
 

@@ -349,3 +349,16 @@ def test_the_scan_still_catches_a_leak(tmp_path: Path) -> None:
     bad.write_text("def f(env, view, obs):\n    a = env.reachable\n    b = view.reachable('A_1')\n"
                    "    return a, b, obs.objects\n")
     assert len(_agent_time_violations(bad)) == 2
+
+
+@pytest.mark.parametrize("make", ["llm-planner", "film"])
+def test_the_baselines_search_no_surface_frontier(make: str, embedder) -> None:
+    """Ours looks at unseen furniture tops last; the baselines keep their own searches (LLM-Planner's
+    setting was chosen on the validation files, see LLMP_SURFACE_LOOKS)."""
+    from eif_agent.models.base import FrontierView
+
+    c = L3mvnController(embedder=embedder) if make == "llm-planner" else FilmController()
+    surface = [FrontierView(id=100_000, label="A", centroid_xz=(0, 0), size=40, distance_m=1.0, kind="surface")]
+    act = c.act(PlanStep(index=1, text="Step 1. Go to the Apple", action="navigate", target="Apple"), [],
+                MapView(frontiers=surface, step=5))
+    assert act.kind == "done", act

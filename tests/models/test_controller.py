@@ -7,7 +7,12 @@ import pytest
 
 from eif_agent.mapping.frontiers import Frontier
 from eif_agent.models.base import FrontierView, KnownObjectView, MapView, PlanStep
-from eif_agent.models.offline_controller import FAIL_LIMIT, REWALK_LIMIT, OfflineController
+from eif_agent.models.offline_controller import (
+    FAIL_LIMIT,
+    REWALK_LIMIT,
+    SURFACE_LOOK_LIMIT,
+    OfflineController,
+)
 
 
 @pytest.fixture()
@@ -294,3 +299,51 @@ def test_heat_survives_a_caller_that_reports_little(controller: OfflineControlle
         sticky = ["Microwave_1"] if "open" in kinds else []
         mv = mv.model_copy(update={"held": held, "opened": sticky})
     assert kinds == ["open", "put", "close", "toggle_on", "toggle_off", "open", "pickup", "close"]
+
+
+def test_surface_frontiers_come_last_in_the_search(controller: OfflineController) -> None:
+    """A furniture top never seen from close by (short_dev 106's potato beside the microwave) is worth a
+    look, but only once the doors and receptacles that can hold the target have been tried."""
+    surface = [FrontierView(id=100_000, label="A", centroid_xz=(0, 0), size=40, distance_m=3.0, kind="surface")]
+    door = obj("Doorway_1", 4.0, is_open=False)
+    mv = MapView(known_objects=[door], frontiers=surface, step=5)
+    act = controller.act(step("navigate", "Potato"), [], mv)
+    assert (act.kind, act.target) == ("navigate", "Doorway_1"), act
+    act = OfflineController(embedder=controller.embedder).act(step("navigate", "Potato"), [],
+                                                            mv.model_copy(update={"known_objects": []}))
+    assert (act.kind, act.frontier_id) == ("explore", 100_000) and "furniture top" in act.reason, act
+    assert mv.exploration_done()  # the planner's view: the floor is explored, an absent class may be substituted
+
+
+def test_a_floor_frontier_is_explored_before_any_surface_frontier(controller: OfflineController) -> None:
+    views = [FrontierView(id=100_000, label="A", centroid_xz=(0, 0), size=40, distance_m=1.0, kind="surface"),
+             FrontierView(id=3, label="B", centroid_xz=(1, 0), size=60, distance_m=9.0)]
+    act = controller.act(step("navigate", "Potato"), [], MapView(frontiers=views, step=5))
+    assert (act.kind, act.frontier_id) == ("explore", 3)
+    assert not MapView(frontiers=views, step=5).exploration_done()
+
+
+def test_only_a_few_surfaces_are_looked_at_for_one_class(controller: OfflineController) -> None:
+    """An absent plate sent the agent round every counter (15 walks, 490 actions) before the planner
+    could re-plan: each surface is walked to once, and at most SURFACE_LOOK_LIMIT of them per class."""
+    surfaces = [FrontierView(id=100_000 + i, label="ABCDEF"[i], centroid_xz=(i, 0), size=40, distance_m=1.0 + i,
+                             kind="surface") for i in range(SURFACE_LOOK_LIMIT + 2)]
+    mv = MapView(frontiers=surfaces, step=5, last_action_success=True)
+    walked = []
+    for _ in range(SURFACE_LOOK_LIMIT + 2):
+        act = controller.act(step("navigate", "Plate"), [], mv)
+        if act.kind == "done":
+            break
+        walked.append(act.frontier_id)
+    assert act.kind == "done" and "nothing left" in act.reason
+    assert walked == [100_000 + i for i in range(SURFACE_LOOK_LIMIT)]  # nearest first, each once
+    act = controller.act(step("navigate", "Cup"), [], mv)  # another class gets its own looks
+    assert (act.kind, act.frontier_id) == ("explore", 100_000)
+
+
+def test_no_surface_is_looked_at_for_furniture(controller: OfflineController) -> None:
+    """An armchair or a microwave shows from across the room: an unseen one is not on a counter top."""
+    surface = [FrontierView(id=100_000, label="A", centroid_xz=(0, 0), size=40, distance_m=1.0, kind="surface")]
+    for target in ("ArmChair", "Microwave"):
+        act = controller.act(step("navigate", target), [], MapView(frontiers=surface, step=5))
+        assert act.kind == "done" and "nothing left" in act.reason, (target, act)

@@ -478,3 +478,21 @@ def test_navigate_to_point_walks_near_a_world_point() -> None:
     assert res.ok and ((session.pose.x - goal[0]) ** 2 + (session.pose.z - goal[1]) ** 2) ** 0.5 <= 0.5 + 1e-6
     with pytest.raises(SessionError, match="could not reach"):
         session.navigate_to_point(1000.0, 1000.0, look_around=False)
+
+
+def test_surface_frontiers_are_the_list_only_once_no_floor_frontier_is_left(monkeypatch: pytest.MonkeyPatch) -> None:
+    import eif_agent.tools.session as session_module
+    from eif_agent.tools.session import SURFACE_FIRST_ID
+
+    s, _ = make_session(0)
+    s.look_around()
+    floor = s.frontiers()
+    assert floor and all(f.kind == "boundary" for f in floor)
+    spot = replace(floor[0], kind="surface", distance_m=None)  # stands in for a look spot on seen floor
+    monkeypatch.setattr(session_module, "extract_surface_frontiers", lambda *a, **k: [spot])
+    assert [f.kind for f in s.frontiers()] == ["boundary"] * len(floor)  # floor frontiers first
+    monkeypatch.setattr(s.tracker, "update", lambda *a, **k: [])
+    monkeypatch.setattr(session_module, "extract_frontiers", lambda *a, **k: [])
+    s.step("RotateRight")  # a map update: the cached list is stale
+    (got,) = s.frontiers()
+    assert got.kind == "surface" and got.id >= SURFACE_FIRST_ID and got.distance_m is not None

@@ -286,7 +286,7 @@ class FilmController(AtomicController):
         h = CONTEXT_HALF_WINDOW_M
         out = {}
         for f in view.frontiers:
-            if self._given_up(("explore", f.id)):
+            if self._given_up(("explore", f.id)) or f.kind == "surface":  # FILM's search knows floor frontiers only
                 continue
             cx, cz = f.centroid_xz
             ctx = [o.object_type for o in view.known_objects if abs(o.x - cx) <= h and abs(o.z - cz) <= h]

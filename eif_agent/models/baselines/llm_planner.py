@@ -87,6 +87,13 @@ K_EXAMPLES = 9
 MAX_REPLANS = 5
 RETRIES = 1  # LLM-Planner's max_retries per step
 FUZZY_MATCH = 0.8
+#: Surface frontiers (furniture tops never seen from close by) this controller looks at per class: none.
+#: Chosen on the validation files (generated, large, seed 3): with ours' 3, LLM-Planner lost two of
+#: its 100 episodes (val_abstract_large_s3:6 and :12) and gained none. Its plan names classes before
+#: they are seen and re-plans only when the search gives up, so every look at an absent apple's
+#: counters delays the re-plan that finds another; ours' planner substitutes an absent class as soon
+#: as the floor is explored and asks for a look only when nothing can stand in.
+LLMP_SURFACE_LOOKS = 0
 #: Half the side of L3MVN's 60 × 60-cell (3 m) window around a frontier, metres.
 L3MVN_HALF_WINDOW_M = 1.5
 L3MVN_TEMPERATURE = 0.1
@@ -327,8 +334,9 @@ class L3mvnController(AtomicController):
     """Our controller with L3MVN's frontier choice (see module docstring)."""
 
     def __init__(self, *, embedder: Any | None = None, temperature: float = L3MVN_TEMPERATURE,
-                 half_window_m: float = L3MVN_HALF_WINDOW_M, **kwargs: Any) -> None:
-        super().__init__(embedder=embedder, **kwargs)
+                 half_window_m: float = L3MVN_HALF_WINDOW_M, surface_looks: int = LLMP_SURFACE_LOOKS,
+                 **kwargs: Any) -> None:
+        super().__init__(embedder=embedder, surface_looks=surface_looks, **kwargs)
         self.temperature = temperature
         self.half_window_m = half_window_m
         self._labels: tuple[list[str], np.ndarray] | None = None

@@ -1,0 +1,142 @@
+"""Surface frontiers: floor from which a furniture top the agent never saw would come into view.
+
+A frontier (:mod:`eif_agent.mapping.frontiers`) is where seen *floor* meets
+the unseen, and once none is left the house counts as explored. That misses
+one place small things lie: the top of a counter, table or shelf whose front
+the agent saw but whose top it never did. The front face marks the cells
+along its edge as obstacles; the cells behind that edge stay unseen, yet no
+seen floor borders them, so they ring themselves with no frontier at all. In
+short_dev 106 the potato beside the microwave sat on such a top, between two
+pillars, and showed only from a strip of floor 1 m wide that the agent walked
+along facing east; the episode ended "no Potato on the map, nothing left to
+open or explore" with 396 actions to spare.
+
+This finds those places on plain arrays, as :func:`extract_frontiers` does:
+
+1. Work inside the bounding box of the largest explored component (the
+   authors' filter: unseen cells past the outer walls are not the house).
+2. *Edges*: seen obstacle cells whose top (``height``) is at most
+   ``max_top_m`` (a counter at 0.94 m, a table at 0.75 m; not a wall) with
+   unseen cells among their 8 neighbours, and at least ``min_unseen_cells``
+   unseen cells within ``pocket_m`` of them (a sliver behind a sofa back is
+   not a surface worth the walk).
+3. *Look spots*: seen free cells within ``look_m`` of an edge: standing
+   there, the camera (1.58 m up, looking down 30° in a look-around) sees
+   over the edge onto the top.
+4. The look spots' 8-connected components (after a 3×3 dilation, so specks
+   two cells apart stay one) with at least ``min_cells`` cells become
+   :class:`Frontier` values of ``kind="surface"``, largest first, centred on
+   the spot cell nearest their mean.
+
+A session offers them only once no floor frontier is left, and the offline
+controller looks at them only when nothing else is left to search (see
+``OfflineController._search``), so they cost nothing while there is anywhere
+else to go. ``MapView.exploration_done`` ignores them: the house *is*
+explored; these are places to look more closely.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+
+from eif_agent.errors import InvalidArgumentError
+from eif_agent.mapping.frontiers import Frontier, _as_mask, _bbox, _frozen, label_for
+from eif_agent.mapping.grid import MapGrid
+
+#: Highest top (m) an obstacle may have for the agent to see onto it from its camera (1.58 m).
+SURFACE_MAX_TOP_M = 1.3
+#: How near an edge (m) a look spot must be: the 30° look-around view starts ~0.3 m ahead of the feet.
+SURFACE_LOOK_M = 0.6
+#: Radius (m) around an edge over which its unseen cells are counted.
+SURFACE_POCKET_M = 0.3
+#: Unseen cells an edge needs within ``SURFACE_POCKET_M``: 20 at 5 cm is 0.05 m², a third of the disk,
+#: so a top 0.15 m deep or more counts, and a one-row sliver (a gap behind a sofa back: 13 cells at most) not.
+SURFACE_MIN_UNSEEN = 20
+#: Cells a look spot needs to count (smaller ones are slivers between obstacles).
+SURFACE_MIN_CELLS = 4
+
+_EIGHT = np.ones((3, 3), dtype=bool)
+
+
+def _disk(radius_cells: int) -> np.ndarray:
+    r = np.arange(-radius_cells, radius_cells + 1)
+    return (r[:, None] ** 2 + r[None, :] ** 2) <= radius_cells ** 2
+
+
+def extract_surface_frontiers(
+    explored: np.ndarray,
+    occupancy: np.ndarray,
+    height: np.ndarray,
+    grid: MapGrid,
+    *,
+    max_top_m: float = SURFACE_MAX_TOP_M,
+    look_m: float = SURFACE_LOOK_M,
+    pocket_m: float = SURFACE_POCKET_M,
+    min_unseen_cells: int = SURFACE_MIN_UNSEEN,
+    min_cells: int = SURFACE_MIN_CELLS,
+) -> list[Frontier]:
+    """The map's surface frontiers, largest first, numbered by rank (see module docstring).
+
+    ``explored`` and ``occupancy`` are boolean and ``height`` float (the
+    highest point seen per cell, metres), all ``grid.shape``. Each
+    frontier's ``cells`` are its look spots (free, seen cells).
+    """
+    explored = _as_mask(explored, "explored", grid.shape)
+    occupancy = _as_mask(occupancy, "occupancy", grid.shape)
+    height = np.asarray(height, dtype=np.float32)
+    if height.shape != grid.shape:
+        raise InvalidArgumentError(f"height has shape {height.shape}, expected {grid.shape}")
+    if max_top_m <= 0 or look_m <= 0 or pocket_m <= 0 or min_unseen_cells < 1 or min_cells < 1:
+        raise InvalidArgumentError("surface frontier limits must be positive")
+    if not explored.any():
+        return []
+    lab, n = ndimage.label(explored, structure=_EIGHT)
+    counts = np.bincount(lab.ravel())
+    counts[0] = 0
+    box = _bbox(lab == int(np.argmax(counts)))
+    assert box is not None
+    r0, r1, c0, c1 = box
+    ex = explored[r0:r1, c0:c1]
+    occ = occupancy[r0:r1, c0:c1]
+    top = height[r0:r1, c0:c1]
+    unseen = ~ex
+    low = ex & occ & (top > 0) & (top <= max_top_m)
+    pocket = max(1, round(pocket_m / grid.resolution))
+    near_unseen = ndimage.convolve(unseen.astype(np.int32), _disk(pocket).astype(np.int32), mode="constant")
+    edge = low & ndimage.binary_dilation(unseen, structure=_EIGHT) & (near_unseen >= min_unseen_cells)
+    if not edge.any():
+        return []
+    look = max(1, round(look_m / grid.resolution))
+    spots = ex & ~occ & ndimage.binary_dilation(edge, structure=_disk(look))
+    if not spots.any():
+        return []
+    comp, n = ndimage.label(ndimage.binary_dilation(spots, structure=_EIGHT), structure=_EIGHT)
+    rows, cols = np.nonzero(spots)
+    owner = comp[rows, cols]
+    found = []
+    for k in range(1, n + 1):
+        sel = owner == k
+        if int(sel.sum()) < min_cells:
+            continue
+        cells = np.stack([rows[sel] + r0, cols[sel] + c0], axis=1).astype(np.int64)
+        mean = cells.mean(axis=0)
+        nearest = cells[int(np.argmin(((cells - mean) ** 2).sum(axis=1)))]
+        found.append((cells, (int(nearest[0]), int(nearest[1]))))
+    found.sort(key=lambda t: (-len(t[0]), t[1]))
+    out = []
+    for rank, (cells, (cr, cc)) in enumerate(found):
+        x, z = grid.to_world(cr, cc)
+        out.append(Frontier(id=rank, label=label_for(rank), centroid_xz=(float(x), float(z)),
+                            centroid_cell=(cr, cc), cells=_frozen(cells), size=len(cells), kind="surface"))
+    return out
+
+
+__all__ = [
+    "SURFACE_LOOK_M",
+    "SURFACE_MAX_TOP_M",
+    "SURFACE_MIN_CELLS",
+    "SURFACE_MIN_UNSEEN",
+    "SURFACE_POCKET_M",
+    "extract_surface_frontiers",
+]
