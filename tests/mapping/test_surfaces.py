@@ -63,3 +63,40 @@ def test_an_empty_map_and_bad_shapes() -> None:
         extract_surface_frontiers(explored, occupancy, height[:-1], grid)
     with pytest.raises(InvalidArgumentError):
         extract_surface_frontiers(explored, occupancy, height, grid, look_m=0.0)
+
+
+def _reference(explored, occupancy, height, grid):
+    """The direct version (disk dilation, direct convolution) the fast one must match, cell for cell."""
+    from scipy import ndimage
+
+    from eif_agent.mapping.surfaces import _disk
+
+    ex, occ = explored, occupancy
+    lab, _ = ndimage.label(ex, structure=np.ones((3, 3), bool))
+    counts = np.bincount(lab.ravel())
+    counts[0] = 0
+    rows, cols = np.nonzero(lab == int(np.argmax(counts)))
+    r0, r1, c0, c1 = rows.min(), rows.max() + 1, cols.min(), cols.max() + 1
+    ex, occ, top = ex[r0:r1, c0:c1], occ[r0:r1, c0:c1], height[r0:r1, c0:c1]
+    unseen = ~ex
+    near = ndimage.convolve(unseen.astype(np.int32), _disk(6).astype(np.int32), mode="constant")
+    edge = ex & occ & (top > 0) & (top <= 1.3) & ndimage.binary_dilation(unseen, np.ones((3, 3), bool)) & (near >= 20)
+    spots = ex & ~occ & ndimage.binary_dilation(edge, structure=_disk(12))
+    out = np.zeros_like(explored)
+    out[r0:r1, c0:c1] = spots
+    return out
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_fast_extraction_finds_the_cells_the_direct_one_does(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    grid, explored, occupancy, height = room()
+    holes = rng.random(explored.shape) < 0.05  # unseen specks and low clutter scattered over the room
+    explored &= ~holes
+    clutter = (rng.random(explored.shape) < 0.03) & explored
+    occupancy |= clutter
+    height[clutter] = rng.uniform(0.2, 2.0, int(clutter.sum())).astype(np.float32)
+    got = np.zeros(grid.shape, bool)
+    for f in extract_surface_frontiers(explored, occupancy, height, grid, min_cells=1):
+        got[f.cells[:, 0], f.cells[:, 1]] = True
+    assert got.any() and np.array_equal(got, _reference(explored, occupancy, height, grid))
