@@ -312,9 +312,18 @@ def extract_frontiers(
     starts = np.flatnonzero(np.r_[True, comp[1:] != comp[:-1]])
     ends = np.r_[starts[1:], comp.size]
 
+    groups = [np.stack([rows[s:e] + r0, cols[s:e] + c0], axis=1) for s, e in zip(starts, ends, strict=True)]
+    return ranked_frontiers(groups, grid)
+
+
+def ranked_frontiers(groups: Sequence[np.ndarray], grid: MapGrid, kind: FrontierKind = "boundary") -> list[Frontier]:
+    """One :class:`Frontier` per group of (row, col) cells, largest first (ties by centre cell), numbered
+    and lettered by rank. The centre is the group's cell nearest the cells' mean, so it lies *on* the
+    group even when the group is curved (the mean of an L-shaped frontier is inside the room, or in a wall).
+    """
     found = []
-    for s, e in zip(starts, ends, strict=True):
-        cells = np.stack([rows[s:e] + r0, cols[s:e] + c0], axis=1).astype(np.int64)
+    for group in groups:
+        cells = np.asarray(group).astype(np.int64)
         mean = cells.mean(axis=0)
         nearest = cells[int(np.argmin(((cells - mean) ** 2).sum(axis=1)))]
         found.append((cells, (int(nearest[0]), int(nearest[1]))))
@@ -331,6 +340,7 @@ def extract_frontiers(
                 centroid_cell=(cr, cc),
                 cells=_frozen(cells),
                 size=len(cells),
+                kind=kind,
             )
         )
     return out

@@ -42,7 +42,7 @@ from scipy import ndimage
 from scipy.signal import fftconvolve
 
 from eif_agent.errors import InvalidArgumentError
-from eif_agent.mapping.frontiers import Frontier, _as_mask, _bbox, _frozen, label_for
+from eif_agent.mapping.frontiers import Frontier, _as_mask, _bbox, ranked_frontiers
 from eif_agent.mapping.grid import MapGrid
 
 #: Highest top (m) an obstacle may have for the agent to see onto it from its camera (1.58 m).
@@ -121,22 +121,9 @@ def extract_surface_frontiers(
     comp, n = ndimage.label(ndimage.binary_dilation(spots, structure=_EIGHT), structure=_EIGHT)
     rows, cols = np.nonzero(spots)
     owner = comp[rows, cols]
-    found = []
-    for k in range(1, n + 1):
-        sel = owner == k
-        if int(sel.sum()) < min_cells:
-            continue
-        cells = np.stack([rows[sel] + r0, cols[sel] + c0], axis=1).astype(np.int64)
-        mean = cells.mean(axis=0)
-        nearest = cells[int(np.argmin(((cells - mean) ** 2).sum(axis=1)))]
-        found.append((cells, (int(nearest[0]), int(nearest[1]))))
-    found.sort(key=lambda t: (-len(t[0]), t[1]))
-    out = []
-    for rank, (cells, (cr, cc)) in enumerate(found):
-        x, z = grid.to_world(cr, cc)
-        out.append(Frontier(id=rank, label=label_for(rank), centroid_xz=(float(x), float(z)),
-                            centroid_cell=(cr, cc), cells=_frozen(cells), size=len(cells), kind="surface"))
-    return out
+    groups = [np.stack([rows[sel] + r0, cols[sel] + c0], axis=1)
+              for sel in (owner == k for k in range(1, n + 1)) if int(sel.sum()) >= min_cells]
+    return ranked_frontiers(groups, grid, kind="surface")
 
 
 __all__ = [
