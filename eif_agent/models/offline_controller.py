@@ -139,6 +139,7 @@ class OfflineController:
         self._queries: dict[str, np.ndarray] = {}
         self._last: tuple[str, Any] | None = None
         self._failed: dict[tuple[str, Any], int] = {}
+        self._swapped: dict[str, str] = {}  # sub-plan target -> the instance used instead, this step
         self._open: dict[str, bool] = {}  # handle -> open, from this controller's own opens and closes
         self._refaced: set[tuple[str, Any]] = set()  # failed interactions already retried after re-facing
         self._rewalked: Counter[str] = Counter()  # handle -> rounds of walks tried again after the search ran dry
@@ -150,6 +151,7 @@ class OfflineController:
         self._last, self._failed, self._open, self._refaced = None, {}, {}, set()
         self._rewalked = Counter()
         self._surface_looks = {}
+        self._swapped = {}
 
     # --------------------------------------------------------------- main
     def act(self, step: PlanStep, frontiers: Sequence[Any], map_view: MapView) -> Action:
@@ -194,7 +196,9 @@ class OfflineController:
             self._index += 1
         if self._index >= len(plan):
             self._index = len(plan) - 1  # the caller keeps asking: repeat the last action
-        kind, target = plan[self._index]
+        kind, planned = plan[self._index]
+        # a receptacle given up on earlier in this step (a full cabinet) stays replaced by the one used
+        target = self._swapped.get(planned, planned) if planned is not None else None
         final = self._index == len(plan) - 1
         obj = self._resolve(target, map_view, step)
         if obj is None:
@@ -213,12 +217,12 @@ class OfflineController:
         if kind == "put" and self._given_up(("put", obj.handle)):  # "no valid positions": it is full
             others = [o for o in self._matches(target, map_view, step)
                       if o.handle != obj.handle and not self._given_up(("put", o.handle))]
-            obj = others[0] if others else obj
+            obj = self._swap(planned, others[0]) if others else obj
         if self._given_up(("navigate", obj.handle)) and not map_view.reachable(obj.handle, self.reach_m):
             others = [o for o in self._matches(target, map_view, step)
                       if o.handle != obj.handle and not self._given_up(("navigate", o.handle))]
             if others:
-                obj = others[0]  # another instance of the class may be reachable
+                obj = self._swap(planned, others[0])  # another instance of the class may be reachable
             else:
                 explore = self._explore(handle_class(obj.handle), step.alternatives, frontiers, map_view,
                                         why=f"no pose reaches {obj.handle} yet")
@@ -242,7 +246,28 @@ class OfflineController:
         arrived = last == ("navigate", obj.handle) and map_view.last_action_success is True
         if not arrived and not map_view.reachable(obj.handle, self.reach_m):
             return Action(kind="navigate", target=obj.handle, reason=f"walk within reach of {obj.handle} to {kind}")
+        if self._unopened(kind, obj, plan, map_view):
+            # the sub-plan's open went to another instance (a full cabinet, given up on) or to the
+            # binding before a re-plan: this one was never opened, and a put into it would fail
+            return Action(kind="open", target=obj.handle, reason=f"open {obj.handle} first, to {kind} there")
         return self._interact(kind, obj.handle, final, step, map_view)
+
+    def _swap(self, planned: str | None, obj: KnownObjectView) -> KnownObjectView:
+        """Use ``obj`` for the sub-plan target ``planned`` for the rest of this step (open, put, close)."""
+        if planned is not None:
+            self._swapped[planned] = obj.handle
+        return obj
+
+    def _unopened(self, kind: str, obj: KnownObjectView, plan: list[SubAction], view: MapView) -> bool:
+        """Whether ``obj`` must be opened before this ``put``: the sub-plan opens its receptacle first,
+        yet this instance was neither opened nor tried (one that failed to open keeps the old rule:
+        move on after :data:`STATE_RETRIES`, it was probably open already)."""
+        if kind != "put" or not any(k == "open" for k, _ in plan[:self._index]):
+            return False
+        kinds = default_catalog()
+        openable = obj.object_type in kinds and kinds.get(obj.object_type).openable
+        return openable and ("open", obj.handle) not in self._failed \
+            and not self._satisfied(("open", obj.handle), view)
 
     def _shut_in(self, obj: KnownObjectView, view: MapView) -> KnownObjectView | None:
         """The receptacle ``obj`` was seen inside, if it is closed now and can still be opened."""
@@ -265,6 +290,7 @@ class OfflineController:
         key = (step.index, step.action, handle_class(step.target or ""), handle_class(step.receptacle or ""))
         if key != self._key:
             self._key, self._index, self._pending, self._failures = key, 0, None, 0
+            self._swapped = {}
             return
         if self._pending is None:
             return

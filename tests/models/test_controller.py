@@ -286,6 +286,40 @@ def test_reports_what_it_gave_up_on(controller: OfflineController) -> None:
     assert controller.unusable() == ["Dresser_1"]
 
 
+def test_a_full_cabinet_is_replaced_by_another_which_is_opened_first(controller: OfflineController) -> None:
+    s = step("put", "Newspaper_1", "Cabinet_2")
+    cabinets = [obj("Cabinet_2", 0.5, is_open=False), obj("Cabinet_1", 0.6, is_open=False)]
+    mv = MapView(known_objects=cabinets, held="Newspaper_1")
+    assert (controller.act(s, [], mv).kind, controller._last) == ("open", ("open", "Cabinet_2"))
+    ok = mv.model_copy(update={"last_action_success": True, "opened": ["Cabinet_2"]})
+    full = ok.model_copy(update={"last_action_success": False})
+    assert controller.act(s, [], ok).target == "Cabinet_2"  # put: "no valid positions"
+    assert controller.act(s, [], full).kind == "navigate"  # face it and try once more
+    assert controller.act(s, [], ok).kind == "put"
+    act = controller.act(s, [], full)  # full twice: the other cabinet, opened before the put
+    assert (act.kind, act.target) == ("open", "Cabinet_1")
+    act = controller.act(s, [], ok)
+    assert (act.kind, act.target) == ("put", "Cabinet_1")
+    act = controller.act(s, [], ok.model_copy(update={"held": None}))
+    assert (act.kind, act.target, act.completes_step) == ("close", "Cabinet_1", True)  # the one it used
+
+
+def test_a_receptacle_bound_after_a_replan_is_opened_before_the_put(controller: OfflineController) -> None:
+    mv = MapView(known_objects=[obj("Cabinet_2", 0.5, is_open=False)], held="Pan_1")
+    first = step("put", "Pan_1", "Cabinet_2")
+    assert controller.act(first, [], mv).kind == "open"
+    ok = mv.model_copy(update={"last_action_success": True, "opened": ["Cabinet_2"]})
+    assert controller.act(first, [], ok).kind == "put"
+    # the put fails, the planner gives up on Cabinet_2 and names the class (the step's key is the
+    # same), and the agent walks to a cabinet found since: it was never opened, so open it rather
+    # than put into a closed door
+    controller.act(first, [], ok.model_copy(update={"last_action_success": False}))
+    later = ok.model_copy(update={"unusable": ["Cabinet_2"],
+                                  "known_objects": [*mv.known_objects, obj("Cabinet_3", 0.4, is_open=False)]})
+    act = controller.act(step("put", "Pan_1", "Cabinet"), [], later)
+    assert (act.kind, act.target) == ("open", "Cabinet_3")
+
+
 def test_heat_survives_a_caller_that_reports_little(controller: OfflineController) -> None:
     # the caller passes the map's sticky ever-opened set and no action results: the controller's
     # own record of what it opened and closed keeps the second "open" in the sequence
