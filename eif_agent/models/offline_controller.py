@@ -260,13 +260,14 @@ class OfflineController:
 
     def _unopened(self, kind: str, obj: KnownObjectView, plan: list[SubAction], view: MapView) -> bool:
         """Whether ``obj`` must be opened before this ``put``: the sub-plan opens its receptacle first,
-        yet this instance was neither opened nor tried (one that failed to open keeps the old rule:
-        move on after :data:`STATE_RETRIES`, it was probably open already)."""
+        yet this instance is not open by the agent's bookkeeping. Tried at most :data:`STATE_RETRIES`
+        times, like the sub-plan's own open (a failed open is re-faced and tried again; after that the
+        put goes ahead: the receptacle was probably open already)."""
         if kind != "put" or not any(k == "open" for k, _ in plan[:self._index]):
             return False
         kinds = default_catalog()
         openable = obj.object_type in kinds and kinds.get(obj.object_type).openable
-        return openable and ("open", obj.handle) not in self._failed \
+        return openable and self._failed.get(("open", obj.handle), 0) < STATE_RETRIES \
             and not self._satisfied(("open", obj.handle), view)
 
     def _shut_in(self, obj: KnownObjectView, view: MapView) -> KnownObjectView | None:

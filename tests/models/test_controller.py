@@ -304,6 +304,27 @@ def test_a_full_cabinet_is_replaced_by_another_which_is_opened_first(controller:
     assert (act.kind, act.target, act.completes_step) == ("close", "Cabinet_1", True)  # the one it used
 
 
+def test_an_open_of_a_replacing_receptacle_that_fails_is_faced_and_tried_again(controller: OfflineController) -> None:
+    s = step("put", "Bottle_1", "Box")
+    mv = MapView(known_objects=[obj("Box_2", 0.9, is_open=False)], held="Bottle_1")
+    controller._index = 1  # the open went to a box given up on since: the sub-plan is at its put
+    controller._key = (1, "put", "Bottle", "Box")
+    assert (controller.act(s, [], mv).kind, controller._last) == ("open", ("open", "Box_2"))
+    unseen = mv.model_copy(update={"last_action_success": False})  # "Box_2 is not in view"
+    assert controller.act(s, [], unseen).kind == "navigate"
+    arrived = mv.model_copy(update={"last_action_success": True})
+    assert controller.act(s, [], arrived).kind == "open"
+    act = controller.act(s, [], arrived.model_copy(update={"opened": ["Box_2"]}))
+    assert (act.kind, act.target) == ("put", "Box_2")
+    # an open that keeps failing gives way to the put after STATE_RETRIES tries, as in the sub-plan
+    other = OfflineController(embedder=controller.embedder)
+    other._index, other._key = 1, (1, "put", "Bottle", "Box")
+    assert other.act(s, [], mv).kind == "open"
+    assert other.act(s, [], unseen).kind == "navigate"  # the first failure: face it
+    assert other.act(s, [], arrived).kind == "open"
+    assert other.act(s, [], unseen).kind == "put"  # the second: go ahead
+
+
 def test_a_receptacle_bound_after_a_replan_is_opened_before_the_put(controller: OfflineController) -> None:
     mv = MapView(known_objects=[obj("Cabinet_2", 0.5, is_open=False)], held="Pan_1")
     first = step("put", "Pan_1", "Cabinet_2")
