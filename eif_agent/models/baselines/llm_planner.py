@@ -92,7 +92,9 @@ FUZZY_MATCH = 0.8
 #: its 100 episodes (val_abstract_large_s3:6 and :12) and gained none. Its plan names classes before
 #: they are seen and re-plans only when the search gives up, so every look at an absent apple's
 #: counters delays the re-plan that finds another; ours' planner substitutes an absent class as soon
-#: as the floor is explored and asks for a look only when nothing can stand in.
+#: as the floor is explored and asks for a look only when nothing can stand in. Checked again at
+#: 4dd9e15 with a second validation file (long, large, seed 7): with 3 looks it lost the same two
+#: seed-3 episodes and gained one seed-7 episode (val_long_large_s7:5), 127 of 140 against 128.
 LLMP_SURFACE_LOOKS = 0
 #: Half the side of L3MVN's 60 × 60-cell (3 m) window around a frontier, metres.
 L3MVN_HALF_WINDOW_M = 1.5
