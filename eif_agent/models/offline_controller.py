@@ -197,8 +197,10 @@ class OfflineController:
         if self._index >= len(plan):
             self._index = len(plan) - 1  # the caller keeps asking: repeat the last action
         kind, planned = plan[self._index]
-        # a receptacle given up on earlier in this step (a full cabinet) stays replaced by the one used
-        target = self._swapped.get(planned, planned) if planned is not None else None
+        # a receptacle given up on earlier in this step (a full cabinet) stays replaced by the one used,
+        # unless that one is given up on too (then the usual choice of another instance applies)
+        swap = self._swapped.get(planned) if planned is not None else None
+        target = swap if swap is not None and not self._given_up(("put", swap), ("navigate", swap)) else planned
         final = self._index == len(plan) - 1
         obj = self._resolve(target, map_view, step)
         if obj is None:
@@ -253,8 +255,13 @@ class OfflineController:
         return self._interact(kind, obj.handle, final, step, map_view)
 
     def _swap(self, planned: str | None, obj: KnownObjectView) -> KnownObjectView:
-        """Use ``obj`` for the sub-plan target ``planned`` for the rest of this step (open, put, close)."""
-        if planned is not None:
+        """Use ``obj`` for the sub-plan handle ``planned`` for the rest of this step (open, put, close).
+
+        Only a handle is pinned: a class ("SideTable", after a re-plan) already resolves to the
+        nearest usable instance each time, and pinning it kept a side table that had filled up too
+        (short_large_40:20 at 4dd9e15).
+        """
+        if planned is not None and is_handle(planned):
             self._swapped[planned] = obj.handle
         return obj
 

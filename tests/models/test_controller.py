@@ -304,6 +304,27 @@ def test_a_full_cabinet_is_replaced_by_another_which_is_opened_first(controller:
     assert (act.kind, act.target, act.completes_step) == ("close", "Cabinet_1", True)  # the one it used
 
 
+def test_a_class_receptacle_is_never_pinned_to_an_instance_that_filled_up(controller: OfflineController) -> None:
+    # after a re-plan the step names the class; both side tables on the map fill up in turn
+    s = step("put", "Pot_1", "SideTable")
+    views = [FrontierView(id=3, label="A", centroid_xz=(0, 0), size=60, distance_m=6.0)]
+    mv = MapView(known_objects=[obj("SideTable_3", 0.5), obj("SideTable_4", 0.6)], held="Pot_1",
+                 frontiers=views, step=200)
+    ok = mv.model_copy(update={"last_action_success": True})
+    full = mv.model_copy(update={"last_action_success": False})
+    assert controller.act(s, [], mv).target == "SideTable_3"
+    assert controller.act(s, [], full).kind == "navigate"  # face it, try again
+    assert controller.act(s, [], ok).target == "SideTable_3"
+    act = controller.act(s, [], full)  # full: the other table
+    assert (act.kind, act.target) == ("put", "SideTable_4")
+    assert controller.act(s, [], full).kind == "navigate"
+    assert controller.act(s, [], ok).target == "SideTable_4"
+    kinds = [controller.act(s, [], full).kind for _ in range(3)]  # full too, and no other table known
+    assert kinds[-1] == "done"  # the planner re-plans around both
+    act = controller.act(s, [], mv.model_copy(update={"unusable": controller.unusable()}))
+    assert (act.kind, act.frontier_id) == ("explore", 3)  # look for another, not SideTable_4 again
+
+
 def test_an_open_of_a_replacing_receptacle_that_fails_is_faced_and_tried_again(controller: OfflineController) -> None:
     s = step("put", "Bottle_1", "Box")
     mv = MapView(known_objects=[obj("Box_2", 0.9, is_open=False)], held="Bottle_1")
