@@ -92,7 +92,6 @@ SubAction = tuple[str, str | None]
 def subplan(step: PlanStep, view: MapView) -> list[SubAction]:
     """The simulator-level actions of one step, as (kind, target handle or class)."""
     t, r = step.target, step.receptacle
-    cat = default_catalog()
     if step.action == "heat":
         return [("open", r), ("put", r), ("close", r), ("toggle_on", r), ("toggle_off", r), ("open", r),
                 ("pickup", t), ("close", r)]
@@ -103,11 +102,15 @@ def subplan(step: PlanStep, view: MapView) -> list[SubAction]:
         taps = [("toggle_on", faucet), ("toggle_off", faucet)] if faucet else []
         return [("put", r), *taps, ("pickup", t)]
     if step.action == "put":
-        kind = type_of(r, view) if r else ""
-        opens = kind in cat and cat.get(kind).openable
         # ALFRED's expert closes what it put something into; a fridge chills only once it is closed
-        return [("open", r), ("put", r), ("close", r)] if opens else [("put", r)]
+        return [("open", r), ("put", r), ("close", r)] if r and _openable(type_of(r, view)) else [("put", r)]
     return [(step.action, t)]
+
+
+def _openable(object_type: str) -> bool:
+    """Whether the catalog says this class opens (a put into it is wrapped in open and close)."""
+    cat = default_catalog()
+    return object_type in cat and cat.get(object_type).openable
 
 
 def _faucet_near(basin: str | None, view: MapView) -> str | None:
@@ -139,7 +142,7 @@ class OfflineController:
         self._queries: dict[str, np.ndarray] = {}
         self._last: tuple[str, Any] | None = None
         self._failed: dict[tuple[str, Any], int] = {}
-        self._swapped: dict[str, str] = {}  # sub-plan target -> the instance used instead, this step
+        self._swapped: dict[str, str] = {}  # sub-plan handle -> the instance used instead, this step
         self._open: dict[str, bool] = {}  # handle -> open, from this controller's own opens and closes
         self._refaced: set[tuple[str, Any]] = set()  # failed interactions already retried after re-facing
         self._rewalked: Counter[str] = Counter()  # handle -> rounds of walks tried again after the search ran dry
@@ -272,9 +275,7 @@ class OfflineController:
         put goes ahead: the receptacle was probably open already)."""
         if kind != "put" or not any(k == "open" for k, _ in plan[:self._index]):
             return False
-        kinds = default_catalog()
-        openable = obj.object_type in kinds and kinds.get(obj.object_type).openable
-        return openable and self._failed.get(("open", obj.handle), 0) < STATE_RETRIES \
+        return _openable(obj.object_type) and self._failed.get(("open", obj.handle), 0) < STATE_RETRIES \
             and not self._satisfied(("open", obj.handle), view)
 
     def _shut_in(self, obj: KnownObjectView, view: MapView) -> KnownObjectView | None:
