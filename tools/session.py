@@ -625,6 +625,9 @@ class AgentSession:
         towards the agent only when no line says (contents seen before, none
         in this frame).
         """
+        if rec.object_type in self.catalog and self.catalog.get(rec.object_type).opens_on_top:
+            self.openings_seen.add(rec.object_id)  # open on top: there is no face to confirm
+            return
         eye = (pose.x, self.obs.intrinsics.camera_height, pose.z)
         shrunk, grown = _grown(rec, -FACE_MARGIN_M), _grown(rec, FACE_MARGIN_M)
         faces, grazing = [], False
@@ -990,6 +993,8 @@ class AgentSession:
         the contents (or the likeliest one) is kept in :attr:`openings`.
         """
         spec = self.catalog.get(rec.object_type) if rec.object_type in self.catalog else None
+        if spec is not None and spec.opens_on_top:
+            return self._look_in_from_above(rec)
         depth = min(spec.size[0], spec.size[2]) if spec is not None else THIN_FOOTPRINT_M
         viewer = self.pose  # the face on the map is the one seen from here: the body lies beyond it
         rec = replace(rec, footprint=solid_footprint(rec.footprint, viewer, depth))
@@ -1022,6 +1027,30 @@ class AgentSession:
                 self._confirm_opening(rec, self.pose)
                 return self.inside(rec.object_id)
         self.openings[rec.object_id] = candidates[0]
+        return self.inside(rec.object_id)
+
+    def _look_in_from_above(self, rec: KnownObject) -> list[KnownObject]:
+        """An opened Box has no front to guess: look from here, else from a pose that sees in over its rim.
+
+        Why: its flaps open on top, so the pose search for its inside uses the
+        open-topped rule (``Support(..., "top")``: the sight line must enter
+        through the top face) and no face is recorded in :attr:`openings`
+        (whose absence means "top" to :func:`infer_support`).
+        """
+        self.sweep()
+        if self.seen_inside(rec.object_id):
+            return self.inside(rec.object_id)
+        intr = self.obs.intrinsics
+        plan = plan_interaction(
+            rec.footprint, rec.y_range, self.navgrid("optimistic"), self.map.occupancy, self.map.grid,
+            self.pose, reach=self.reach, camera_height=intr.camera_height, hfov=intr.hfov_deg,
+            obstacle_height=self.map.height, support=Support(rec.footprint, rec.y_range, "top"),
+        )
+        if plan is not None:
+            p = plan.pose
+            ok, _ = self._walk([(p.x, p.z)], final_yaw=p.yaw, final_horizon=p.horizon, limit=LOOK_INSIDE_STEP_LIMIT)
+            if ok:
+                self.sweep()
         return self.inside(rec.object_id)
 
     def _next_face_guess(self, obj: KnownObject) -> None:

@@ -434,3 +434,75 @@ def test_old_observations_keep_describing_their_moment(env: HouseEnv) -> None:
     meta = {o["objectId"]: o for o in before.objects}  # read only now, after the world changed
     assert not meta[ids["Apple"]]["isPickedUp"] and meta[ids["Apple"]]["visible"]
     assert meta[ids["Apple"]]["parentReceptacles"] == [ids["CounterTop"]]
+
+
+def _overlap_xz(a: tuple[float, float, float, float], b: tuple[float, float, float, float]) -> bool:
+    return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+
+
+def test_a_put_never_lands_inside_an_object_standing_over_the_receptacle(env: HouseEnv) -> None:
+    """hard_dev 48: a faucet is the sink's child, not its basin's, so only the basin's own children were
+    avoided, and a potato put into a floor-level basin came to rest inside the faucet's box, where no
+    pose could see it. AI2-THOR's physics lets no put overlap another collider."""
+    from eif_agent.envs.house.interactions import find_placement, put
+
+    ids = ids_by_type(env)
+    w = env.world
+    basin, faucet, mug = w.objects[ids["SinkBasin"]], w.objects[ids["Faucet"]], w.objects[ids["Mug"]]
+    faucet.z = 4.72  # its box now reaches over the back of the basin, below and above the rest height
+    assert faucet.object_id not in w.children(basin.object_id) and faucet.y < w.rest_height(basin) < faucet.top
+    spot = find_placement(w, mug, basin, near=(faucet.x, faucet.z))
+    assert spot is not None
+    box = (spot[0] - mug.size_x / 2, spot[1] - mug.size_z / 2, spot[0] + mug.size_x / 2, spot[1] + mug.size_z / 2)
+    assert not _overlap_xz(box, faucet.footprint())
+    assert basin.contains_xz(*spot)
+
+    goto(env, mug.object_id)
+    env.step("PickupObject", objectId=mug.object_id)
+    faucet.size_x, faucet.size_z, faucet.z = 0.6, 0.5, basin.z  # over the whole basin: no room at all
+    assert put(w, basin.object_id, (basin.x, basin.z - 1.0)) == "No valid positions to place object found"
+    assert w.held == mug.object_id and mug.is_picked_up  # a failed rule changes nothing
+
+
+def test_an_object_high_above_the_receptacle_is_no_obstacle(env: HouseEnv) -> None:
+    """Only the slab the put object would fill counts: a lamp shade far above a table does not block it."""
+    from eif_agent.envs.house.interactions import find_placement
+
+    w = env.world
+    ids = ids_by_type(env)
+    table, apple = w.objects[ids["DiningTable"]], w.objects[ids["Apple"]]
+    lamp = w.objects[ids["FloorLamp"]]
+    lamp.x, lamp.z, lamp.y, lamp.size_y = table.x, table.z, table.top + 0.5, 0.3  # hanging over the whole table
+    assert find_placement(w, apple, table, near=(table.x, table.z)) == pytest.approx((table.x, table.z))
+    lamp.y = table.top + 0.05  # low enough to meet the apple's height: the apple goes beside it
+    x, z = find_placement(w, apple, table, near=(table.x, table.z))
+    box = (x - apple.size_x / 2, z - apple.size_z / 2, x + apple.size_x / 2, z + apple.size_z / 2)
+    assert table.contains_xz(x, z) and not _overlap_xz(box, lamp.footprint())
+
+
+def test_an_opened_box_shows_its_contents_from_any_side(kitchen) -> None:
+    """A cardboard Box opens its flaps on top (AI2-THOR), not at the side it faces like a fridge: seen
+    from its back, the vase inside showed only after this rule (val_long_large_s7:5, a key chain in a
+    box on a dresser facing away from the agent)."""
+    from dataclasses import replace
+
+    from eif_agent.envs.house.geometry import object_boxes
+
+    from .conftest import _obj
+
+    table = next(o for o in kitchen.objects if o.object_type == "DiningTable")
+    box = _obj("Box", 3.0, 1.6, table.top, 0.4, 0.28, 0.4, parent_id=table.object_id, facing=0.0)
+    vase = _obj("Vase", 3.0, 1.6, table.top + 0.02, 0.12, 0.2, 0.12, parent_id=box.object_id)
+    env = HouseEnv(width=160, height=160)
+    env.reset(replace(kitchen, objects=[*kitchen.objects, box, vase]))
+    behind = env.step("TeleportFull", position={"x": 3.0, "z": 0.5}, rotation=0.0, horizon=30)  # at its -z back
+    assert behind.last_action_success and vase.object_id not in behind.segments.values()
+    opened = env.step("OpenObject", objectId=box.object_id)
+    assert opened.last_action_success and vase.object_id in opened.segments.values()
+    w = env.world
+    tops = [b for b in object_boxes(w, w.objects[box.object_id]) if b[1] > box.y + 0.1 and b[4] >= box.top - 1e-6
+            and b[3] - b[0] > 0.3 and b[5] - b[2] > 0.3]
+    assert tops == []  # no roof
+    fridge = next(o for o in w.objects.values() if o.object_type == "Fridge")
+    fridge.is_open = True
+    assert any(b[1] > fridge.y + 0.5 and b[3] - b[0] > 0.5 and b[5] - b[2] > 0.5 for b in object_boxes(w, fridge))

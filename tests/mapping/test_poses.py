@@ -368,7 +368,7 @@ def support_of(world: World, obj: SceneObject) -> Support | None:
             parent.footprint(), box, "top" if obj.top >= parent.top - 0.05 else parent.facing
         )
     if pspec.contain == "in":
-        return Support(parent.footprint(), box, parent.facing if pspec.openable else "top")
+        return Support(parent.footprint(), box, parent.facing if pspec.openable and not pspec.opens_on_top else "top")
     return Support(parent.footprint(), box, None)
 
 

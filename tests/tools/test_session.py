@@ -378,6 +378,30 @@ def test_a_fridge_seen_from_its_side_is_looked_into_through_its_other_faces(monk
         assert (x0, x1, z0) == pytest.approx((2.41, 3.19, 10.05)) and z1 - z0 > 0.5
 
 
+def test_an_opened_box_is_looked_into_from_above_and_no_face_is_guessed(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A Box opens on top: the look inside asks for a pose that sees in over its rim ("top"), and no
+    face is kept for it, so every later pose search treats it as open-topped (val_long_large_s7:5)."""
+    import eif_agent.tools.session as session_module
+
+    s, _ = make_session()
+    box = _known("Box|1", (1.0, 1.0, 1.4, 1.4), (0.75, 1.03))
+    supports = []
+
+    def no_pose(*args, support, **kwargs):  # type: ignore[no-untyped-def]
+        supports.append(support)
+        return None
+
+    monkeypatch.setattr(session_module, "plan_interaction", no_pose)
+    monkeypatch.setattr(s, "sweep", lambda: None)
+    monkeypatch.setattr(s, "seen_inside", lambda rid: [])
+    s.look_inside(box)
+    assert [sup.opening for sup in supports] == ["top"] and "Box|1" not in s.openings
+    s._confirm_opening(box, Pose(0.0, 1.2, 90.0, 30.0))  # contents seen from the west: still no face
+    assert "Box|1" not in s.openings
+    cd = _known("CD|1", (1.15, 1.15, 1.25, 1.25), (0.77, 0.78), receptacle="Box|1")
+    assert infer_support(cd, [box, cd], s.openings)[1].opening == "top"
+
+
 def test_an_object_the_map_says_is_hidden_gets_a_pose_that_only_frames_it(monkeypatch: pytest.MonkeyPatch) -> None:
     """short_dev 85: a pepper shaker behind a toaster had no pose in either sight-line tier, and the
     agent gave up on it with 840 actions left; the last tier asks only that it be in the frame."""

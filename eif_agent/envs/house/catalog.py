@@ -27,6 +27,10 @@ def as_basin(name: str) -> str:
     name = name.strip()
     return BASIN_OF.get(name.lower(), name)
 
+#: Openable containers whose lid or flaps are on top (AI2-THOR's cardboard Box and LaundryHamper):
+#: opened, they are open-topped, not open at the side their front faces like a fridge or cabinet.
+TOP_OPENING_TYPES = frozenset({"Box", "LaundryHamper"})
+
 Kind = Literal["furniture", "small", "structure", "part"]
 Mount = Literal["floor", "wall", "surface", "part"]
 Contain = Literal["on", "in"]
@@ -67,6 +71,11 @@ class ObjectSpec:
     slice_count: int = 0
     color: tuple[int, int, int] = (160, 160, 160)
     aliases: tuple[str, ...] = ()
+
+    @property
+    def opens_on_top(self) -> bool:
+        """Opened, the inside shows from above (a Box's flaps), not through its front."""
+        return self.openable and self.name in TOP_OPENING_TYPES
 
     @property
     def is_movable_receptacle(self) -> bool:

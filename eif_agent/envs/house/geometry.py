@@ -50,7 +50,12 @@ def object_color(world: World, obj: SceneObject) -> tuple[float, float, float]:
 
 
 def _shell_boxes(obj: SceneObject, open_front: bool) -> list[Box]:
-    """Floor, walls (and roof) of a hollow box; ``open_front`` drops roof and front wall."""
+    """Floor and walls of a hollow box: open on top, or (``open_front``) roofed and open at its front.
+
+    ``open_front`` is an opened fridge or cabinet (its door swings away from
+    the ``facing`` side); otherwise the box is an open-topped container: a
+    bowl, or an opened Box whose flaps are on top.
+    """
     x0, z0, x1, z1 = obj.footprint()
     y0, y1 = obj.y, obj.top
     t = min(SHELL, 0.25 * min(obj.size_x, obj.size_z))
@@ -102,7 +107,7 @@ def object_boxes(world: World, obj: SceneObject, floor: np.ndarray | None = None
     if spec.kind == "structure" and spec.openable and obj.is_open:
         return _frame_boxes(obj, floor)
     if spec.contain == "in" and spec.openable and obj.is_open:
-        return _shell_boxes(obj, open_front=True)
+        return _shell_boxes(obj, open_front=not spec.opens_on_top)
     if spec.contain == "in" and not spec.openable and spec.kind != "part" and world.children(obj.object_id):
         return _shell_boxes(obj, open_front=False)
     x0, z0, x1, z1 = obj.footprint()

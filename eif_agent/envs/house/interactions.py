@@ -45,11 +45,40 @@ def _overlaps(a: tuple[float, float, float, float], b: tuple[float, float, float
     return a[0] < b[2] - 1e-6 and b[0] < a[2] - 1e-6 and a[1] < b[3] - 1e-6 and b[1] < a[3] - 1e-6
 
 
+def _colliders(world: World, held: SceneObject, receptacle: SceneObject) -> list[tuple[float, float, float, float]]:
+    """Footprints of the other objects the held one would intersect at its resting height.
+
+    Why: the receptacle's own children are not the only things in the way.
+    A faucet is the sink's child, not its basin's, so a potato put into a
+    floor-level basin landed inside the faucet's box, where no camera pose
+    could see it (hard_dev 48). AI2-THOR's physics never lets a put overlap
+    another collider, so neither does this: every drawn object whose height
+    range meets the slab the held object would fill counts, except the
+    receptacle, the objects it stands in or on (its ancestors, which enclose
+    it), the held object's own subtree and structure (doorways, windows).
+    """
+    y0 = world.rest_height(receptacle)
+    y1 = y0 + held.size_y
+    skip = {receptacle.object_id, held.object_id, *world.descendants(held.object_id), *world.children(receptacle.object_id)}
+    parent_id = receptacle.parent_id
+    while parent_id is not None:
+        skip.add(parent_id)
+        parent_id = world.objects[parent_id].parent_id
+    out: list[tuple[float, float, float, float]] = []
+    for obj in world.objects.values():
+        if obj.object_id in skip or world.is_hidden(obj) or world.spec(obj).kind == "structure":
+            continue
+        if obj.y < y1 - 1e-6 and y0 < obj.top - 1e-6:
+            out.append(obj.footprint())
+    return out
+
+
 def find_placement(world: World, held: SceneObject, receptacle: SceneObject, near: tuple[float, float]) -> tuple[float, float] | None:
     """A free (x, z) on/in ``receptacle`` for ``held``, nearest to ``near``; None if full.
 
     An object larger than the receptacle may overhang it (a pan on a small
-    stove top), but never overlaps another object already there.
+    stove top), but never overlaps another object already there, nor any
+    other object box at the height it would rest at (:func:`_colliders`).
     """
     rx0, rz0, rx1, rz1 = receptacle.footprint()
     hx, hz = held.size_x / 2.0, held.size_z / 2.0
@@ -66,6 +95,7 @@ def find_placement(world: World, held: SceneObject, receptacle: SceneObject, nea
         for c in world.children(receptacle.object_id)
         if c != held.object_id
     ]
+    others += _colliders(world, held, receptacle)
     best: tuple[float, float, float] | None = None
     for x, z in itertools.product(axis(rx0, rx1, hx), axis(rz0, rz1, hz)):
         box = (x - hx, z - hz, x + hx, z + hz)
