@@ -1007,22 +1007,11 @@ class AgentSession:
             if seen_here:
                 self._confirm_opening(rec, self.pose)
             return self.inside(rec.object_id)
-        intr = self.obs.intrinsics
         for yaw in [y for y in candidates if y != here][:max_walks]:
             fresh = self.known(rec.object_id) or rec
             rec = replace(fresh, footprint=solid_footprint(fresh.footprint, viewer, depth))
-            plan = plan_interaction(
-                rec.footprint, rec.y_range, self.navgrid("optimistic"), self.map.occupancy, self.map.grid,
-                self.pose, reach=self.reach, camera_height=intr.camera_height, hfov=intr.hfov_deg,
-                obstacle_height=self.map.height, support=Support(rec.footprint, rec.y_range, yaw),
-            )
-            if plan is None:
+            if not self._walk_to_look_in(rec, yaw):
                 continue
-            p = plan.pose
-            ok, _ = self._walk([(p.x, p.z)], final_yaw=p.yaw, final_horizon=p.horizon, limit=LOOK_INSIDE_STEP_LIMIT)
-            if not ok:
-                continue
-            self.sweep()
             if self.seen_inside(rec.object_id):
                 self._confirm_opening(rec, self.pose)
                 return self.inside(rec.object_id)
@@ -1038,20 +1027,26 @@ class AgentSession:
         (whose absence means "top" to :func:`infer_support`).
         """
         self.sweep()
-        if self.seen_inside(rec.object_id):
-            return self.inside(rec.object_id)
+        if not self.seen_inside(rec.object_id):
+            self._walk_to_look_in(rec, "top")
+        return self.inside(rec.object_id)
+
+    def _walk_to_look_in(self, rec: KnownObject, opening: float | str) -> bool:
+        """Walk (within :data:`LOOK_INSIDE_STEP_LIMIT`) to a pose that sees into ``rec`` through
+        ``opening`` and sweep there; False if no such pose or the walk failed."""
         intr = self.obs.intrinsics
         plan = plan_interaction(
             rec.footprint, rec.y_range, self.navgrid("optimistic"), self.map.occupancy, self.map.grid,
             self.pose, reach=self.reach, camera_height=intr.camera_height, hfov=intr.hfov_deg,
-            obstacle_height=self.map.height, support=Support(rec.footprint, rec.y_range, "top"),
+            obstacle_height=self.map.height, support=Support(rec.footprint, rec.y_range, opening),
         )
-        if plan is not None:
-            p = plan.pose
-            ok, _ = self._walk([(p.x, p.z)], final_yaw=p.yaw, final_horizon=p.horizon, limit=LOOK_INSIDE_STEP_LIMIT)
-            if ok:
-                self.sweep()
-        return self.inside(rec.object_id)
+        if plan is None:
+            return False
+        p = plan.pose
+        ok, _ = self._walk([(p.x, p.z)], final_yaw=p.yaw, final_horizon=p.horizon, limit=LOOK_INSIDE_STEP_LIMIT)
+        if ok:
+            self.sweep()
+        return ok
 
     def _next_face_guess(self, obj: KnownObject) -> None:
         """``obj`` did not show from a pose chosen through its receptacle's *guessed* open face: guess the next.

@@ -350,15 +350,11 @@ def test_solid_footprint_deepens_a_seen_face_away_from_the_viewer() -> None:
     assert solid_footprint(whole, south, 0.7) == whole  # a body already seen keeps its box
 
 
-def test_a_fridge_seen_from_its_side_is_looked_into_through_its_other_faces(monkeypatch: pytest.MonkeyPatch) -> None:
-    """val_long_large_s3:9: all the map had of the fridge was its south side, a box of no depth, so no
-    pose looked in through its west door and the egg on its floor stayed hidden for 1000 steps."""
+def _record_look_in_pose_searches(monkeypatch: pytest.MonkeyPatch, s) -> list:  # type: ignore[no-untyped-def]
+    """Make every pose search of a look inside fail, and record the support each one asked with
+    (nothing shows inside, and sweeps do nothing)."""
     import eif_agent.tools.session as session_module
 
-    from .conftest import FRIDGE_SEED
-
-    s, _ = make_session(FRIDGE_SEED)
-    fridge = _known("Fridge|1", (2.41, 10.05, 3.19, 10.05), (0.0, 1.98))
     supports = []
 
     def no_pose(*args, support, **kwargs):  # type: ignore[no-untyped-def]
@@ -366,9 +362,20 @@ def test_a_fridge_seen_from_its_side_is_looked_into_through_its_other_faces(monk
         return None
 
     monkeypatch.setattr(session_module, "plan_interaction", no_pose)
-    monkeypatch.setattr(type(s), "pose", property(lambda self: Pose(2.75, 9.25, 0.0, 30.0)))
     monkeypatch.setattr(s, "sweep", lambda: None)
     monkeypatch.setattr(s, "seen_inside", lambda rid: [])
+    return supports
+
+
+def test_a_fridge_seen_from_its_side_is_looked_into_through_its_other_faces(monkeypatch: pytest.MonkeyPatch) -> None:
+    """val_long_large_s3:9: all the map had of the fridge was its south side, a box of no depth, so no
+    pose looked in through its west door and the egg on its floor stayed hidden for 1000 steps."""
+    from .conftest import FRIDGE_SEED
+
+    s, _ = make_session(FRIDGE_SEED)
+    fridge = _known("Fridge|1", (2.41, 10.05, 3.19, 10.05), (0.0, 1.98))
+    supports = _record_look_in_pose_searches(monkeypatch, s)
+    monkeypatch.setattr(type(s), "pose", property(lambda self: Pose(2.75, 9.25, 0.0, 30.0)))
     monkeypatch.setattr(s, "known", lambda oid: fridge)
     monkeypatch.setattr(s, "opening_candidates", lambda rec: [180.0, 90.0, 270.0])
     s.look_inside(fridge)
@@ -381,19 +388,10 @@ def test_a_fridge_seen_from_its_side_is_looked_into_through_its_other_faces(monk
 def test_an_opened_box_is_looked_into_from_above_and_no_face_is_guessed(monkeypatch: pytest.MonkeyPatch) -> None:
     """A Box opens on top: the look inside asks for a pose that sees in over its rim ("top"), and no
     face is kept for it, so every later pose search treats it as open-topped (val_long_large_s7:5)."""
-    import eif_agent.tools.session as session_module
 
     s, _ = make_session()
     box = _known("Box|1", (1.0, 1.0, 1.4, 1.4), (0.75, 1.03))
-    supports = []
-
-    def no_pose(*args, support, **kwargs):  # type: ignore[no-untyped-def]
-        supports.append(support)
-        return None
-
-    monkeypatch.setattr(session_module, "plan_interaction", no_pose)
-    monkeypatch.setattr(s, "sweep", lambda: None)
-    monkeypatch.setattr(s, "seen_inside", lambda rid: [])
+    supports = _record_look_in_pose_searches(monkeypatch, s)
     s.look_inside(box)
     assert [sup.opening for sup in supports] == ["top"] and "Box|1" not in s.openings
     s._confirm_opening(box, Pose(0.0, 1.2, 90.0, 30.0))  # contents seen from the west: still no face

@@ -59,11 +59,8 @@ def _colliders(world: World, held: SceneObject, receptacle: SceneObject) -> list
     """
     y0 = world.rest_height(receptacle)
     y1 = y0 + held.size_y
-    skip = {receptacle.object_id, held.object_id, *world.descendants(held.object_id), *world.children(receptacle.object_id)}
-    parent_id = receptacle.parent_id
-    while parent_id is not None:
-        skip.add(parent_id)
-        parent_id = world.objects[parent_id].parent_id
+    skip = {receptacle.object_id, held.object_id, *world.descendants(held.object_id),
+            *world.children(receptacle.object_id), *world.ancestors(receptacle.object_id)}
     out: list[tuple[float, float, float, float]] = []
     for obj in world.objects.values():
         if obj.object_id in skip or world.is_hidden(obj) or world.spec(obj).kind == "structure":

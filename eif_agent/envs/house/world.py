@@ -82,6 +82,15 @@ class World:
             stack.extend(self.children(oid))
         return out
 
+    def ancestors(self, object_id: str) -> list[str]:
+        """What encloses or carries ``object_id``: its receptacle, that one's, and so on up."""
+        out: list[str] = []
+        parent_id = self.objects[object_id].parent_id
+        while parent_id is not None:
+            out.append(parent_id)
+            parent_id = self.objects[parent_id].parent_id
+        return out
+
     def is_hidden(self, obj: SceneObject) -> bool:
         """Not drawn: held, replaced by slices, or inside a closed openable receptacle."""
         if obj.is_picked_up or obj.removed:
@@ -138,12 +147,10 @@ class World:
         monotone: taking an object out again never erases it.
         """
         for oid in self.objects if object_ids is None else object_ids:
-            parent_id = self.objects[oid].parent_id
-            while parent_id is not None:
+            for parent_id in self.ancestors(oid):
                 parent = self.objects[parent_id]
                 if parent.object_type in EVER_IN_TYPES:
                     self.ever_in.setdefault(oid, set()).add(parent.object_type)
-                parent_id = parent.parent_id
 
     def add_object(self, obj: SceneObject) -> None:
         self.objects[obj.object_id] = obj
