@@ -99,6 +99,10 @@ POSE_ATTEMPTS = 3
 #: furniture are a few metres apart; a longer walk means the way round is not known, and the steps
 #: are better spent exploring.
 LOOK_INSIDE_STEP_LIMIT = 40
+#: Metres round an openable's closed footprint within which the frame after its opening may show
+#: the door or drawer swung out (a fridge door is ~0.8 m wide): those newly blocked cells are given
+#: back when the agent closes it (:meth:`AgentSession._swing_cells`).
+SWING_REACH_M = 1.0
 #: Steps one navigate call may take before it gives up.
 WALK_STEP_LIMIT = 300
 
@@ -454,6 +458,7 @@ class AgentSession:
     frontier_walks: list[tuple[float, float]] = field(default_factory=list)  # centroids walked to, in order
     blind_spots: dict[str, list[Point]] = field(default_factory=dict)  # objectId -> poses it did not show from
     open_now: set[str] = field(default_factory=set)  # objectIds this agent opened and has not closed
+    swing_cells: dict[str, np.ndarray] = field(default_factory=dict)  # opened objectId -> cells its opening filled
     toggled_on: set[str] = field(default_factory=set)  # objectIds this agent switched on and not off
     last_frontiers: list[Frontier] = field(default_factory=list)
     _reported: set[str] = field(default_factory=set, repr=False)
@@ -914,6 +919,7 @@ class AgentSession:
         # ALFRED and the paper put with forceAction=True: no receptacle-type whitelist (thor-alfred-spec §1.4)
         extra = {"forceAction": True} if kind == "put" else {}
         held_before = self.held  # the step's own inventory sync clears it after a put
+        occupied_before = self.map.occupancy.copy() if kind == "open" else None
         obs = self.step(action, objectId=obj.object_id, **extra)
         # Found open (the house started so, or the map missed it): the environment's word is the
         # news the agent wanted. Record it as open and look inside, as after opening it.
@@ -936,9 +942,13 @@ class AgentSession:
             self.map.note_opened(obj.object_id)
             if look_inside and _is_receptacle(self.catalog, obj.object_type):
                 self.look_inside(obj)
+            if occupied_before is not None and not already_open:
+                self.swing_cells[obj.object_id] = self._swing_cells(obj, occupied_before)
             result.seen_inside = [o.handle for o in self.map.known_objects() if o.receptacle_id == obj.object_id]
         elif kind == "slice":
             self.map.forget(obj.object_id)  # it is pieces now; the pieces are new objects
+        if kind == "close":
+            self.map.release(self.swing_cells.pop(obj.object_id, np.zeros(0, np.int64)))
         if kind in ("open", "close"):
             (self.open_now.add if kind == "open" else self.open_now.discard)(obj.object_id)
         elif kind in ("toggle_on", "toggle_off"):
@@ -947,6 +957,22 @@ class AgentSession:
         result.steps = self.steps - steps0
         result.new_objects = self.new_objects()
         return result
+
+    def _swing_cells(self, obj: KnownObject, occupied_before: np.ndarray) -> np.ndarray:
+        """Flat indices of the cells that the frame after opening ``obj`` newly marked as obstacles
+        within a swing's reach of it (:data:`SWING_REACH_M`): its door or drawer, open.
+
+        Only that one frame, taken where the agent stood looking at the closed
+        object: the later look inside walks elsewhere and maps other things. A
+        close gives these cells back (:meth:`SemanticMap.release`).
+        """
+        grid = self.map.grid
+        x0, z0, x1, z1 = obj.footprint
+        r0, c0 = (int(v) for v in grid.to_cell(x0 - SWING_REACH_M, z0 - SWING_REACH_M))
+        r1, c1 = (int(v) for v in grid.to_cell(x1 + SWING_REACH_M, z1 + SWING_REACH_M))
+        near = np.zeros(grid.shape, dtype=bool)
+        near[max(r0, 0):max(r1 + 1, 0), max(c0, 0):max(c1 + 1, 0)] = True
+        return np.flatnonzero(near & self.map.occupancy & ~occupied_before)
 
     def inside(self, object_id: str) -> list[KnownObject]:
         """Known objects the map places inside an opened receptacle."""

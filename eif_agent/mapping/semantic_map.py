@@ -281,6 +281,24 @@ class SemanticMap:
             np.minimum(under, np.float32(known.y_range[0] + 0.05), out=under)
         return self.objects.forget(object_id)
 
+    def release(self, cells: np.ndarray) -> None:
+        """Flat cell indices that an opened door or drawer filled, now that the agent closed it: free again.
+
+        Why not wait for the evidence: a door seen open over a look inside has
+        the clamped score (:attr:`MappingConfig.score_limit`), so clearing it
+        takes as many frames of bare floor there, and the agent that closed the
+        door walks on without looking back. The agent knows what its own close
+        did, as it knows what a pickup did (:meth:`forget`). Cleared like an
+        obstacle that left: no score, no class, no top.
+        """
+        flat = np.asarray(cells, dtype=np.int64).ravel()
+        if flat.size == 0:
+            return
+        self.occupancy_score.flat[flat] = np.minimum(self.occupancy_score.flat[flat], 0)
+        self.occupancy.flat[flat] = False
+        self.category.flat[flat] = -1
+        self.height.flat[flat] = 0.0
+
     # ----------------------------------------------------------- update
     def _class_id(self, object_id: str) -> int:
         cid = self._class_of_oid.get(object_id)

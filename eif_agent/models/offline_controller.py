@@ -147,6 +147,7 @@ class OfflineController:
         self._refaced: set[tuple[str, Any]] = set()  # failed interactions already retried after re-facing
         self._rewalked: Counter[str] = Counter()  # handle -> rounds of walks tried again after the search ran dry
         self._surface_looks: dict[str, set[int]] = {}  # searched class -> surface frontier ids walked to
+        self._searching: dict[str, tuple[str, ...]] = {}  # handle opened to search -> the classes looked for
 
     def reset(self) -> None:
         """Forget sub-plan progress and failed search moves (a new episode)."""
@@ -155,6 +156,7 @@ class OfflineController:
         self._rewalked = Counter()
         self._surface_looks = {}
         self._swapped = {}
+        self._searching = {}
 
     # --------------------------------------------------------------- main
     def act(self, step: PlanStep, frontiers: Sequence[Any], map_view: MapView) -> Action:
@@ -188,6 +190,9 @@ class OfflineController:
             return Action(kind="done", reason=f"already holding {step.target}", completes_step=True)
         last = self._last
         self._advance(step, map_view)
+        close = self._close_after_search(last, map_view)
+        if close is not None:
+            return close
         if map_view.last_action_success is False and last is not None and last not in self._refaced \
                 and last[0] not in ("navigate", "explore", "done") and map_view.get(last[1]) is not None:
             # an interaction failed within reach: the object may be out of the frame, so walk to its
@@ -459,17 +464,19 @@ class OfflineController:
         look at the furniture tops never seen from close by (surface frontiers)."""
         usual = self.hidden_in(target, alternatives, view)
         box = self.hidden_in(target, alternatives, view, usual=False)
+        wanted = [c for c in (target, *alternatives) if c]
         if box is not None and box.distance_m <= NEARBY_OPEN_M and (usual is None or box.handle != usual.handle):
             why = f"{target} is not on the map; a {box.object_type} can hold one and it is at hand"
-            return self._look_in(box, why, view)
+            return self._look_in(box, why, view, searching=wanted)
         if usual is not None:
-            return self._look_in(usual, f"{target} is not on the map; a {usual.object_type} often keeps one", view)
+            return self._look_in(usual, f"{target} is not on the map; a {usual.object_type} often keeps one", view,
+                                 searching=wanted)
         explore = self._explore(target, alternatives, frontiers, view, why=f"{target} is not on the map")
         if explore is not None:
             return explore
         if box is not None:
             why = f"{target} is not on the map and nothing is left to explore; a {box.object_type} can hold one"
-            return self._look_in(box, why, view)
+            return self._look_in(box, why, view, searching=wanted)
         doors = [o for o in view.of_type("Doorway") if o.handle not in view.opened and o.handle not in view.searched
                  and not self._given_up(("navigate", o.handle), ("open", o.handle))]
         if doors:  # a closed door hides the rest of the house: no frontier shows behind it
@@ -534,8 +541,41 @@ class OfflineController:
                                      "were given up: try again")
         return None
 
-    def _look_in(self, box: KnownObjectView, why: str, view: MapView) -> Action:
+    def _close_after_search(self, last: tuple[str, Any] | None, view: MapView) -> Action | None:
+        """Close what was just opened to search, when it holds none of what was looked for.
+
+        Why: an open door or drawer stands out into the room. The map marks it
+        as an obstacle like any other, and a dresser's three drawers left open
+        closed the only way past a bed to the rest of a house
+        (val_long_large_s9:34 gave up "nothing left to explore" after 78
+        actions). One action per search closes it; seeing the floor there again
+        frees the cells. Not a door (it leads on) and not a box that opens on
+        top (its flaps stand in no one's way). A failed close is not re-faced:
+        the search goes on.
+        """
+        if last is None or last[0] != "open" or last[1] not in self._searching:
+            return None
+        handle = str(last[1])
+        wanted = self._searching.pop(handle)
+        if view.last_action_success is False:
+            return None
+        cat = default_catalog()
+        box = view.get(handle)
+        if box is None or box.object_type not in cat or box.object_type == "Doorway" \
+                or cat.get(box.object_type).opens_on_top:
+            return None
+        if any(o.receptacle == handle for c in wanted for o in view.of_type(c)):
+            return None  # found inside: the next action takes it out
+        self._refaced.add(("close", handle))
+        return Action(kind="close", target=handle,
+                      reason=f"no {wanted[0]} inside {handle}: close it, so it does not stand in the way")
+
+    def _look_in(self, box: KnownObjectView, why: str, view: MapView,
+                 searching: Sequence[str] = ()) -> Action:
         """Open ``box`` if it is in reach or the walk to it just arrived, else walk to it first.
+
+        ``searching`` names the classes looked for when the open is a search: the
+        box is closed again if it holds none of them (:meth:`_close_after_search`).
 
         Why "just arrived": the pose search's reach is the word, as for any
         interaction. A doorway's footprint can stay past our reach margin from
@@ -544,5 +584,7 @@ class OfflineController:
         """
         arrived = self._last == ("navigate", box.handle) and view.last_action_success is True
         if arrived or view.reachable(box.handle, self.reach_m):
+            if searching:
+                self._searching[box.handle] = tuple(searching)
             return Action(kind="open", target=box.handle, reason=why)
         return Action(kind="navigate", target=box.handle, reason=why + "; walk to it first")

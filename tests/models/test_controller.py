@@ -72,6 +72,7 @@ def test_opens_a_closed_fridge_when_looking_for_an_egg(controller: OfflineContro
     act = controller.act(step("navigate", "Egg"), [], near)
     assert (act.kind, act.target) == ("open", "Fridge_1") and "Egg" in act.reason
     searched = near.model_copy(update={"searched": ["Fridge_1"]})
+    assert controller.act(step("navigate", "Egg"), [], searched).kind == "close"  # no egg in it
     assert controller.act(step("navigate", "Egg"), [], searched).kind == "explore"
 
 
@@ -423,3 +424,39 @@ def test_no_surface_is_looked_at_for_furniture(controller: OfflineController) ->
     for target in ("ArmChair", "Microwave"):
         act = controller.act(step("navigate", target), [], MapView(frontiers=surface, step=5))
         assert act.kind == "done" and "nothing left" in act.reason, (target, act)
+
+
+def test_what_was_opened_to_search_is_closed_when_it_holds_none(controller: OfflineController) -> None:
+    """val_long_large_s9:34: three dresser drawers left open closed the only way past a bed, and the
+    search ended "nothing left to explore" after 78 actions."""
+    views = [FrontierView(id=0, label="A", centroid_xz=(0, 0), size=60, distance_m=4.0)]
+    shut = MapView(known_objects=[obj("Drawer_1", 0.8, is_open=False)], frontiers=views, step=5)
+    act = controller.act(step("navigate", "Knife"), [], shut)
+    assert (act.kind, act.target) == ("open", "Drawer_1")
+    empty = MapView(known_objects=[obj("Drawer_1", 0.8, is_open=True)], frontiers=views, opened=["Drawer_1"],
+                    searched=["Drawer_1"], last_action_success=True, step=6)
+    act = controller.act(step("navigate", "Knife"), [], empty)
+    assert (act.kind, act.target) == ("close", "Drawer_1") and "Knife" in act.reason
+    closed = empty.model_copy(update={"known_objects": [obj("Drawer_1", 0.8, is_open=False)], "opened": [],
+                                      "step": 7})
+    assert controller.act(step("navigate", "Knife"), [], closed).kind == "explore"  # and not opened again
+
+
+def test_what_was_opened_to_search_stays_open_when_the_target_is_inside(controller: OfflineController) -> None:
+    shut = MapView(known_objects=[obj("Drawer_1", 0.8, is_open=False)], step=5)
+    assert controller.act(step("navigate", "Knife"), [], shut).kind == "open"
+    knife = obj("Knife_1", 0.8, receptacle="Drawer_1", inside_opened_receptacle=True)
+    found = MapView(known_objects=[obj("Drawer_1", 0.8, is_open=True), knife], opened=["Drawer_1"],
+                    searched=["Drawer_1"], last_action_success=True, step=6)
+    act = controller.act(step("navigate", "Knife"), [], found)
+    assert (act.kind, act.target) == ("navigate", "Knife_1")
+
+
+@pytest.mark.parametrize("container", ["Box_1", "Doorway_1"])
+def test_a_box_or_a_door_opened_to_search_is_left_open(controller: OfflineController, container: str) -> None:
+    """A box's flaps stand in no one's way, and a door leads on."""
+    shut = MapView(known_objects=[obj(container, 0.8, is_open=False)], step=5)
+    assert controller.act(step("navigate", "KeyChain"), [], shut).kind == "open"
+    opened = MapView(known_objects=[obj(container, 0.8, is_open=True)], opened=[container], searched=[container],
+                     last_action_success=True, step=6)
+    assert controller.act(step("navigate", "KeyChain"), [], opened).kind != "close"

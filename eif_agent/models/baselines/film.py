@@ -274,6 +274,7 @@ class FilmController(AtomicController):
                   f"are found at a {o.object_type}"
             if self._openable_closed(o, view):
                 if view.reachable(o.handle, self.reach_m):
+                    self._searching[o.handle] = (target,)  # closed again if it holds none (ours' rule)
                     return Action(kind="open", target=o.handle, reason=why + ": look inside")
                 return Action(kind="navigate", target=o.handle, reason=why + ": walk to it")
             self._looked.add(o.handle)  # looked at on arrival (or now: in reach, and still no target mapped)
