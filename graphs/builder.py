@@ -75,10 +75,12 @@ def _view(ctx: AgentContext, state: AgentState, frontiers: list[Any] | None = No
     frontiers = s.frontiers() if frontiers is None else frontiers
     last = state.get("last_result")
     unusable = getattr(ctx.controller, "unusable", None)
+    exhausted = not any(getattr(f, "kind", "boundary") == "boundary" for f in frontiers)
     view = MapView.from_map(
         s.map, frontiers, s.pose, held=s.held_handle, opened=sorted(s.open_now), toggled_on=sorted(s.toggled_on),
-        step=s.counters()["steps"], exhausted=not any(getattr(f, "kind", "boundary") == "boundary" for f in frontiers),
+        step=s.counters()["steps"], exhausted=exhausted,
         unusable=unusable() if callable(unusable) else (),
+        in_the_way=s.in_the_way(recheck=exhausted),
         last_action_success=None if not last else bool(last.get("ok")),
     )
     return view, frontiers

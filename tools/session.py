@@ -29,7 +29,7 @@ import math
 import re
 import time
 from collections import Counter
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import IO, Any, Literal
@@ -103,6 +103,9 @@ LOOK_INSIDE_STEP_LIMIT = 40
 #: the door or drawer swung out (a fridge door is ~0.8 m wide): those newly blocked cells are given
 #: back when the agent closes it (:meth:`AgentSession._swing_cells`).
 SWING_REACH_M = 1.0
+#: Metres round the cells an open door fills within which floor it frees counts as the door's own
+#: place: what :meth:`AgentSession.in_the_way` needs is floor *beyond* it.
+IN_THE_WAY_MARGIN_M = 0.3
 #: Steps one navigate call may take before it gives up.
 WALK_STEP_LIMIT = 300
 
@@ -459,6 +462,7 @@ class AgentSession:
     blind_spots: dict[str, list[Point]] = field(default_factory=dict)  # objectId -> poses it did not show from
     open_now: set[str] = field(default_factory=set)  # objectIds this agent opened and has not closed
     swing_cells: dict[str, np.ndarray] = field(default_factory=dict)  # opened objectId -> cells its opening filled
+    in_the_way_ids: set[str] = field(default_factory=set)  # open objects whose doors cut off known floor
     toggled_on: set[str] = field(default_factory=set)  # objectIds this agent switched on and not off
     last_frontiers: list[Frontier] = field(default_factory=list)
     _reported: set[str] = field(default_factory=set, repr=False)
@@ -944,11 +948,13 @@ class AgentSession:
                 self.look_inside(obj)
             if occupied_before is not None and not already_open:
                 self.swing_cells[obj.object_id] = self._swing_cells(obj, occupied_before)
+                self.in_the_way(recheck=[obj.object_id])
             result.seen_inside = [o.handle for o in self.map.known_objects() if o.receptacle_id == obj.object_id]
         elif kind == "slice":
             self.map.forget(obj.object_id)  # it is pieces now; the pieces are new objects
         if kind == "close":
             self.map.release(self.swing_cells.pop(obj.object_id, np.zeros(0, np.int64)))
+            self.in_the_way_ids.discard(obj.object_id)
         if kind in ("open", "close"):
             (self.open_now.add if kind == "open" else self.open_now.discard)(obj.object_id)
         elif kind in ("toggle_on", "toggle_off"):
@@ -973,6 +979,52 @@ class AgentSession:
         near = np.zeros(grid.shape, dtype=bool)
         near[max(r0, 0):max(r1 + 1, 0), max(c0, 0):max(c1 + 1, 0)] = True
         return np.flatnonzero(near & self.map.occupancy & ~occupied_before)
+
+    def in_the_way(self, recheck: Sequence[str] | bool = ()) -> list[str]:
+        """Objects this agent opened whose open doors or drawers cut it off from floor its map knows.
+
+        An object is in the way when freeing the cells its opening filled
+        (:attr:`swing_cells`) lets the agent reach known floor it cannot
+        reach now, beyond the swing itself (:data:`IN_THE_WAY_MARGIN_M` round
+        those cells): three open drawers closing the passage between a bed
+        and a dresser (val_long_large_s9:34). Judged on the pessimistic lattice
+        (unseen floor blocks), so only floor the map has seen counts.
+        Why a check and not always closing: an open door also lets the
+        contents show from across the room later, which found a dish sponge
+        in a cabinet looked into from its side (val_long_large_s7:37).
+
+        The verdict is kept from the open (``recheck=[objectId]``) and
+        judged again for every open object with ``recheck=True``: the
+        search does so once nothing is left to explore.
+        """
+        ids = sorted(self.open_now) if recheck is True else [i for i in (recheck or ()) if i in self.swing_cells]
+        if ids:
+            here = (self.pose.x, self.pose.z)
+            tight = self.navigator.tight_penalty
+            now = self._reachable_points(self.map.occupancy, here, tight)
+            for oid in ids:
+                cells = self.swing_cells.get(oid)
+                if cells is None or cells.size == 0:
+                    self.in_the_way_ids.discard(oid)
+                    continue
+                freed = self.map.occupancy.copy()
+                freed.flat[cells] = False
+                gained = self._reachable_points(freed, here, tight) - now
+                rows, cols = np.divmod(cells, self.map.grid.cols)
+                xs, zs = self.map.grid.to_world(rows, cols)
+                m = IN_THE_WAY_MARGIN_M
+                beyond = [p for p in gained if not (xs.min() - m <= p[0] <= xs.max() + m
+                                                    and zs.min() - m <= p[1] <= zs.max() + m)]
+                (self.in_the_way_ids.add if len(beyond) >= 2 else self.in_the_way_ids.discard)(oid)
+        return sorted(self.in_the_way_ids & self.open_now)
+
+    def _reachable_points(self, occupancy: np.ndarray, start: Point, tight: float | None) -> set[tuple[float, float]]:
+        """Lattice points (x, z) reachable from ``start`` over floor the map has seen, with ``occupancy``."""
+        m = self.map
+        ng = self.navigator.apply_memory(NavGrid.from_map(occupancy, m.explored, m.grid, agent_radius=self.agent_radius,
+                                                          unknown="pessimistic"))
+        cost = path_cost_field(ng, start, tight_penalty=tight)
+        return {(round(float(x), 3), round(float(z), 3)) for x, z in ng.points(np.isfinite(cost))}
 
     def inside(self, object_id: str) -> list[KnownObject]:
         """Known objects the map places inside an opened receptacle."""

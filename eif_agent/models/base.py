@@ -171,6 +171,8 @@ class MapView(BaseModel):
     class is absent and may be substituted. ``unusable`` are handles that
     failed in ways retrying will not fix (a full receptacle, no pose reaches
     it; see ``OfflineController.unusable()``): the planner grounds around them.
+    ``in_the_way`` are open receptacles whose doors cut the agent off from
+    floor it has seen (``AgentSession.in_the_way``): closing them frees the way.
     """
 
     known_objects: list[KnownObjectView] = Field(default_factory=list)
@@ -184,6 +186,7 @@ class MapView(BaseModel):
     in_reach: list[str] | None = None
     exhausted: bool = False
     unusable: list[str] = Field(default_factory=list)
+    in_the_way: list[str] = Field(default_factory=list)
     last_action_success: bool | None = None
     text: str = ""
 
@@ -235,6 +238,7 @@ class MapView(BaseModel):
         step: int = 0,
         exhausted: bool = False,
         unusable: Sequence[str] = (),
+        in_the_way: Sequence[str] = (),
         last_action_success: bool | None = None,
     ) -> MapView:
         """Build the view from the agent's :class:`SemanticMap` and frontiers only.
@@ -285,7 +289,8 @@ class MapView(BaseModel):
             toggled_on=[handle(k) for k in toggled_on],
             agent_xz=None if xz is None else (round(xz[0], 3), round(xz[1], 3)),
             step=step, in_reach=None if in_reach is None else [handle(k) for k in in_reach],
-            exhausted=exhausted, unusable=[handle(k) for k in unusable], last_action_success=last_action_success,
+            exhausted=exhausted, unusable=[handle(k) for k in unusable], in_the_way=[handle(k) for k in in_the_way],
+            last_action_success=last_action_success,
         )
         return view.model_copy(update={"text": view.describe(semantic_map.summary())})
 

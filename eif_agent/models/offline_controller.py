@@ -113,6 +113,16 @@ def _openable(object_type: str) -> bool:
     return object_type in cat and cat.get(object_type).openable
 
 
+def _closable(obj: KnownObjectView | None) -> bool:
+    """Whether closing ``obj`` can free the way: an openable that is not a door (it leads on) and does
+    not open on top (a box's flaps block nothing)."""
+    cat = default_catalog()
+    if obj is None or obj.object_type not in cat or obj.object_type == "Doorway":
+        return False
+    spec = cat.get(obj.object_type)
+    return spec.openable and not spec.opens_on_top
+
+
 def _faucet_near(basin: str | None, view: MapView) -> str | None:
     """The known Faucet nearest the basin: the water that cleans it (none seen: the put alone counts, §2.3)."""
     taps = view.of_type("Faucet")
@@ -165,6 +175,11 @@ class OfflineController:
             self._failed[self._last] = self._failed.get(self._last, 0) + 1
         elif self._last is not None and self._last[0] in ("open", "close"):
             self._open[str(self._last[1])] = self._last[0] == "open"  # what this controller itself did
+        elif map_view.last_action_success is True and self._last is not None and self._last[0] == "navigate":
+            # a walk that arrived proves the handle reachable: earlier failed walks no longer count against
+            # it (val_long_large_s3:9: two walks to the egg in the bin failed, the third arrived, and the
+            # given-up egg was then searched for elsewhere for 800 actions)
+            self._failed.pop(self._last, None)
         action = self._decide(step, frontiers, map_view)
         self._last = (action.kind, action.frontier_id if action.kind == "explore" else action.target)
         return action
@@ -474,6 +489,9 @@ class OfflineController:
         explore = self._explore(target, alternatives, frontiers, view, why=f"{target} is not on the map")
         if explore is not None:
             return explore
+        clear = self._clear_the_way(target, view)
+        if clear is not None:
+            return clear
         if box is not None:
             why = f"{target} is not on the map and nothing is left to explore; a {box.object_type} can hold one"
             return self._look_in(box, why, view, searching=wanted)
@@ -542,33 +560,44 @@ class OfflineController:
         return None
 
     def _close_after_search(self, last: tuple[str, Any] | None, view: MapView) -> Action | None:
-        """Close what was just opened to search, when it holds none of what was looked for.
+        """Close what was just opened to search, when it holds none of what was looked for and its
+        open door stands in the way (``MapView.in_the_way``).
 
-        Why: an open door or drawer stands out into the room. The map marks it
-        as an obstacle like any other, and a dresser's three drawers left open
+        Why: an open door or drawer stands out into the room, and the map marks
+        it as an obstacle like any other. A dresser's three drawers left open
         closed the only way past a bed to the rest of a house
         (val_long_large_s9:34 gave up "nothing left to explore" after 78
-        actions). One action per search closes it; seeing the floor there again
-        frees the cells. Not a door (it leads on) and not a box that opens on
-        top (its flaps stand in no one's way). A failed close is not re-faced:
-        the search goes on.
+        actions). Why only then: an open door also lets the contents show
+        from across the room later (val_long_large_s7:37 found its dish sponge
+        so, in a cabinet looked into from the side). A door (it leads on) and a
+        box that opens on top (its flaps block nothing) stay open. A failed
+        close is not re-faced: the search goes on.
         """
         if last is None or last[0] != "open" or last[1] not in self._searching:
             return None
         handle = str(last[1])
         wanted = self._searching.pop(handle)
-        if view.last_action_success is False:
-            return None
-        cat = default_catalog()
-        box = view.get(handle)
-        if box is None or box.object_type not in cat or box.object_type == "Doorway" \
-                or cat.get(box.object_type).opens_on_top:
+        if view.last_action_success is False or handle not in view.in_the_way or not _closable(view.get(handle)):
             return None
         if any(o.receptacle == handle for c in wanted for o in view.of_type(c)):
             return None  # found inside: the next action takes it out
         self._refaced.add(("close", handle))
         return Action(kind="close", target=handle,
-                      reason=f"no {wanted[0]} inside {handle}: close it, so it does not stand in the way")
+                      reason=f"no {wanted[0]} inside {handle}, and its open door is in the way: close it")
+
+    def _clear_the_way(self, target: str, view: MapView) -> Action | None:
+        """With nothing left to explore, close the nearest open receptacle whose door cuts off seen
+        floor (walking to it first): the frontiers behind it count again."""
+        blocking = [o for o in (view.get(h) for h in view.in_the_way)
+                    if o is not None and _closable(o) and not self._given_up(("close", o.handle), ("navigate", o.handle))]
+        if not blocking:
+            return None
+        o = min(blocking, key=lambda b: (b.distance_m, b.handle))
+        why = f"{target} is not on the map and nothing is left to explore; the open {o.handle} is in the way"
+        arrived = self._last == ("navigate", o.handle) and view.last_action_success is True
+        if arrived or view.reachable(o.handle, self.reach_m):
+            return Action(kind="close", target=o.handle, reason=why + ": close it")
+        return Action(kind="navigate", target=o.handle, reason=why + "; walk to it first")
 
     def _look_in(self, box: KnownObjectView, why: str, view: MapView,
                  searching: Sequence[str] = ()) -> Action:

@@ -72,8 +72,7 @@ def test_opens_a_closed_fridge_when_looking_for_an_egg(controller: OfflineContro
     act = controller.act(step("navigate", "Egg"), [], near)
     assert (act.kind, act.target) == ("open", "Fridge_1") and "Egg" in act.reason
     searched = near.model_copy(update={"searched": ["Fridge_1"]})
-    assert controller.act(step("navigate", "Egg"), [], searched).kind == "close"  # no egg in it
-    assert controller.act(step("navigate", "Egg"), [], searched).kind == "explore"
+    assert controller.act(step("navigate", "Egg"), [], searched).kind == "explore"  # its door is in no one's way
 
 
 def test_acts_when_the_object_is_known_and_in_reach(controller: OfflineController) -> None:
@@ -426,7 +425,8 @@ def test_no_surface_is_looked_at_for_furniture(controller: OfflineController) ->
         assert act.kind == "done" and "nothing left" in act.reason, (target, act)
 
 
-def test_what_was_opened_to_search_is_closed_when_it_holds_none(controller: OfflineController) -> None:
+def test_what_was_opened_to_search_is_closed_when_it_holds_none_and_is_in_the_way(
+        controller: OfflineController) -> None:
     """val_long_large_s9:34: three dresser drawers left open closed the only way past a bed, and the
     search ended "nothing left to explore" after 78 actions."""
     views = [FrontierView(id=0, label="A", centroid_xz=(0, 0), size=60, distance_m=4.0)]
@@ -434,12 +434,26 @@ def test_what_was_opened_to_search_is_closed_when_it_holds_none(controller: Offl
     act = controller.act(step("navigate", "Knife"), [], shut)
     assert (act.kind, act.target) == ("open", "Drawer_1")
     empty = MapView(known_objects=[obj("Drawer_1", 0.8, is_open=True)], frontiers=views, opened=["Drawer_1"],
-                    searched=["Drawer_1"], last_action_success=True, step=6)
+                    searched=["Drawer_1"], in_the_way=["Drawer_1"], last_action_success=True, step=6)
     act = controller.act(step("navigate", "Knife"), [], empty)
     assert (act.kind, act.target) == ("close", "Drawer_1") and "Knife" in act.reason
     closed = empty.model_copy(update={"known_objects": [obj("Drawer_1", 0.8, is_open=False)], "opened": [],
-                                      "step": 7})
+                                      "in_the_way": [], "step": 7})
     assert controller.act(step("navigate", "Knife"), [], closed).kind == "explore"  # and not opened again
+    # open but in no one's way: left open (its inside may show from elsewhere later)
+    other = OfflineController(embedder=controller.embedder)
+    assert other.act(step("navigate", "Knife"), [], shut).kind == "open"
+    aside = empty.model_copy(update={"in_the_way": []})
+    assert other.act(step("navigate", "Knife"), [], aside).kind == "explore"
+
+
+def test_with_nothing_left_to_explore_an_open_door_in_the_way_is_closed(controller: OfflineController) -> None:
+    far = MapView(known_objects=[obj("Cabinet_1", 3.0, is_open=True)], opened=["Cabinet_1"], searched=["Cabinet_1"],
+                  in_the_way=["Cabinet_1"], exhausted=True, step=9)
+    act = controller.act(step("navigate", "Knife"), [], far)
+    assert (act.kind, act.target) == ("navigate", "Cabinet_1") and "in the way" in act.reason
+    near = far.model_copy(update={"known_objects": [obj("Cabinet_1", 0.7, is_open=True)]})
+    assert controller.act(step("navigate", "Knife"), [], near).kind == "close"
 
 
 def test_what_was_opened_to_search_stays_open_when_the_target_is_inside(controller: OfflineController) -> None:
@@ -447,7 +461,7 @@ def test_what_was_opened_to_search_stays_open_when_the_target_is_inside(controll
     assert controller.act(step("navigate", "Knife"), [], shut).kind == "open"
     knife = obj("Knife_1", 0.8, receptacle="Drawer_1", inside_opened_receptacle=True)
     found = MapView(known_objects=[obj("Drawer_1", 0.8, is_open=True), knife], opened=["Drawer_1"],
-                    searched=["Drawer_1"], last_action_success=True, step=6)
+                    searched=["Drawer_1"], in_the_way=["Drawer_1"], last_action_success=True, step=6)
     act = controller.act(step("navigate", "Knife"), [], found)
     assert (act.kind, act.target) == ("navigate", "Knife_1")
 
@@ -458,5 +472,20 @@ def test_a_box_or_a_door_opened_to_search_is_left_open(controller: OfflineContro
     shut = MapView(known_objects=[obj(container, 0.8, is_open=False)], step=5)
     assert controller.act(step("navigate", "KeyChain"), [], shut).kind == "open"
     opened = MapView(known_objects=[obj(container, 0.8, is_open=True)], opened=[container], searched=[container],
-                     last_action_success=True, step=6)
+                     in_the_way=[container], last_action_success=True, step=6)
     assert controller.act(step("navigate", "KeyChain"), [], opened).kind != "close"
+
+
+def test_a_walk_that_arrives_clears_the_walks_that_failed(controller: OfflineController) -> None:
+    """val_long_large_s3:9: two walks to the egg in the bin arrived where it did not show, the third
+    saw it, and the egg, given up on all the same, was searched for elsewhere for 800 actions."""
+    go = step("navigate", "Egg_1")
+    near = MapView(known_objects=[obj("Egg_1", 0.5)], step=1)  # in reach, yet the walks show no egg
+    assert controller.act(go, [], near).kind == "navigate"
+    failed = near.model_copy(update={"last_action_success": False})
+    controller.act(go, [], failed)
+    controller.act(go, [], failed)
+    assert controller.unusable() == ["Egg_1"]
+    arrived = MapView(known_objects=[obj("Egg_1", 0.5)], last_action_success=True, step=4)
+    controller.act(step("slice", "Egg_1", index=2), [], arrived)
+    assert controller.unusable() == []

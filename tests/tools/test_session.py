@@ -421,6 +421,53 @@ def test_an_object_the_map_says_is_hidden_gets_a_pose_that_only_frames_it(monkey
     assert asked == [(0.2, 0.1), (0.2, 0.1), (0.05, 0.0), (0.05, 0.0), (0.0, 0.0)]  # each tier: known floor, then unseen
 
 
+def test_closing_gives_back_the_cells_the_open_door_filled() -> None:
+    """val_long_large_s9:34: three drawers opened to search, mapped as obstacles, stayed on the map
+    after they were closed (the score needs as many frames of bare floor), and blocked the only way
+    past a bed. The agent knows what its own close did: those cells are free again."""
+    from .conftest import FRIDGE_SEED
+
+    s, _ = make_session(FRIDGE_SEED)
+    s.look_around()
+    fridge = s.map.find("Fridge")[0]
+    s.navigate_to_object(fridge.object_id)
+    before = s.map.occupancy.copy()
+    s.interact("open", fridge.object_id)
+    swung = s.swing_cells[fridge.object_id]
+    assert swung.size > 0 and not before.flat[swung].any() and s.map.occupancy.flat[swung].all()
+    s.interact("close", fridge.object_id)
+    assert fridge.object_id not in s.swing_cells
+    assert not s.map.occupancy.flat[swung].any() and (s.map.occupancy_score.flat[swung] <= 0).all()
+
+
+def test_an_open_door_across_the_only_way_is_in_the_way_and_one_beside_it_is_not() -> None:
+    """The check behind closing a searched receptacle: does freeing its swing reach seen floor beyond it?"""
+    s, _ = make_session()
+    g = s.map.grid
+    s.map.explored[:] = False
+    s.map.occupancy[:] = False
+    x, z = s.pose.x, s.pose.z
+
+    def cells(x0: float, z0: float, x1: float, z1: float) -> tuple[slice, slice]:
+        r0, c0 = (int(v) for v in g.to_cell(x0, z0))
+        r1, c1 = (int(v) for v in g.to_cell(x1, z1))
+        return slice(min(r0, r1), max(r0, r1) + 1), slice(min(c0, c1), max(c0, c1) + 1)
+
+    s.map.explored[cells(x - 0.5, z - 0.5, x + 0.5, z + 4.0)] = True  # a corridor 1 m wide, 4.5 m long
+    across = np.zeros(g.shape, bool)
+    across[cells(x - 0.5, z + 2.0, x + 0.5, z + 2.3)] = True  # a door swung across it, 2 m ahead
+    s.map.occupancy |= across
+    s.swing_cells["Cabinet|1"] = np.flatnonzero(across)
+    s.open_now.add("Cabinet|1")
+    assert s.in_the_way(recheck=True) == ["Cabinet|1"]
+    s.map.occupancy &= ~across
+    aside = np.zeros(g.shape, bool)
+    aside[cells(x - 0.5, z + 2.0, x - 0.35, z + 2.3)] = True  # the same door, folded against the wall
+    s.map.occupancy |= aside
+    s.swing_cells["Cabinet|1"] = np.flatnonzero(aside)
+    assert s.in_the_way(recheck=True) == []
+
+
 def test_opening_what_is_already_open_counts_as_found_open() -> None:
     """ "Already open" is the environment's answer to the question the agent asked: it is open, look in."""
     from .conftest import FRIDGE_SEED
