@@ -68,19 +68,22 @@ def _view(ctx: AgentContext, state: AgentState, frontiers: list[Any] | None = No
 
     ``opened``/``toggled_on`` are what the agent itself opened or switched on
     and has not undone; ``unusable`` is the controller's list of handles it
-    stopped trying (so the planner grounds around them); the last result's
-    success lets a controller count its failures.
+    stopped trying (so the planner grounds around them); ``in_the_way`` the
+    open receptacles whose doors cut off seen floor (judged again for all of
+    them once no floor frontier is left); the last result's success lets a
+    controller count its failures.
     """
     s = ctx.session
     frontiers = s.frontiers() if frontiers is None else frontiers
     last = state.get("last_result")
     unusable = getattr(ctx.controller, "unusable", None)
+    in_the_way = getattr(s, "in_the_way", None)  # a session of the caller's own may not judge doors
     exhausted = not any(getattr(f, "kind", "boundary") == "boundary" for f in frontiers)
     view = MapView.from_map(
         s.map, frontiers, s.pose, held=s.held_handle, opened=sorted(s.open_now), toggled_on=sorted(s.toggled_on),
         step=s.counters()["steps"], exhausted=exhausted,
         unusable=unusable() if callable(unusable) else (),
-        in_the_way=s.in_the_way(recheck=exhausted),
+        in_the_way=in_the_way(recheck=exhausted) if callable(in_the_way) else (),
         last_action_success=None if not last else bool(last.get("ok")),
     )
     return view, frontiers

@@ -952,9 +952,12 @@ class AgentSession:
             result.seen_inside = [o.handle for o in self.map.known_objects() if o.receptacle_id == obj.object_id]
         elif kind == "slice":
             self.map.forget(obj.object_id)  # it is pieces now; the pieces are new objects
-        if kind == "close":
-            self.map.release(self.swing_cells.pop(obj.object_id, np.zeros(0, np.int64)))
+        if kind == "close" and obj.object_id in self.swing_cells:
+            freed = self.swing_cells.pop(obj.object_id)
+            self.map.release(freed)
             self.in_the_way_ids.discard(obj.object_id)
+            # a replay (eif show) re-applies it from here: the swing was judged over the look inside
+            self.record({"event": "release", "object": obj.object_id, "cells": freed.tolist()})
         if kind in ("open", "close"):
             (self.open_now.add if kind == "open" else self.open_now.discard)(obj.object_id)
         elif kind in ("toggle_on", "toggle_off"):
