@@ -99,7 +99,7 @@ POSE_ATTEMPTS = 3
 #: furniture are a few metres apart; a longer walk means the way round is not known, and the steps
 #: are better spent exploring.
 LOOK_INSIDE_STEP_LIMIT = 40
-#: Metres round an openable's closed footprint within which the frame after its opening may show
+#: Metres round an openable's closed footprint within which the look after its opening may show
 #: the door or drawer swung out (a fridge door is ~0.8 m wide): those newly blocked cells are given
 #: back when the agent closes it (:meth:`AgentSession._swing_cells`).
 SWING_REACH_M = 1.0
@@ -968,12 +968,15 @@ class AgentSession:
         return result
 
     def _swing_cells(self, obj: KnownObject, occupied_before: np.ndarray) -> np.ndarray:
-        """Flat indices of the cells that the frame after opening ``obj`` newly marked as obstacles
-        within a swing's reach of it (:data:`SWING_REACH_M`): its door or drawer, open.
+        """Flat indices of the cells that became obstacles between just before opening ``obj`` and the
+        end of its look inside, within a swing's reach of it (:data:`SWING_REACH_M`): its door or
+        drawer, open.
 
-        Only that one frame, taken where the agent stood looking at the closed
-        object: the later look inside walks elsewhere and maps other things. A
-        close gives these cells back (:meth:`SemanticMap.release`).
+        Why over the whole look and not the frame after the open: from where
+        the agent stood, steeply looking down, that frame did not map a drawer
+        at its knees; the sweep of the look did (val_long_large_s9:34). The
+        window keeps out what the look's walk maps elsewhere. A close gives
+        these cells back (:meth:`SemanticMap.release`).
         """
         grid = self.map.grid
         x0, z0, x1, z1 = obj.footprint
