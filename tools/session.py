@@ -1004,15 +1004,15 @@ class AgentSession:
         search does so once nothing is left to explore.
         """
         ids = sorted(self.open_now) if recheck is True else [i for i in (recheck or ()) if i in self.swing_cells]
-        if ids:
+        for oid in [i for i in ids if self.swing_cells.get(i) is None or self.swing_cells[i].size == 0]:
+            self.in_the_way_ids.discard(oid)  # no swing mapped: nothing to free
+        ids = [i for i in ids if i in self.swing_cells and self.swing_cells[i].size > 0]
+        if ids:  # the reachability runs only when some swing is to be judged
             here = (self.pose.x, self.pose.z)
             tight = self.navigator.tight_penalty
             now = self._reachable_points(self.map.occupancy, here, tight)
             for oid in ids:
-                cells = self.swing_cells.get(oid)
-                if cells is None or cells.size == 0:
-                    self.in_the_way_ids.discard(oid)
-                    continue
+                cells = self.swing_cells[oid]
                 freed = self.map.occupancy.copy()
                 freed.flat[cells] = False
                 gained = self._reachable_points(freed, here, tight) - now
