@@ -679,10 +679,13 @@ class AgentSession:
         return n
 
     # ------------------------------------------------------------------ frontiers
-    def navgrid(self, unknown: Literal["optimistic", "pessimistic"] = "optimistic") -> NavGrid:
-        """The lattice from the map as it is now, with remembered collisions applied."""
+    def navgrid(self, unknown: Literal["optimistic", "pessimistic"] = "optimistic",
+                occupancy: np.ndarray | None = None) -> NavGrid:
+        """The lattice from the map as it is now (or with another ``occupancy``: what if a door were
+        shut), with remembered collisions applied."""
         m = self.map
-        ng = NavGrid.from_map(m.occupancy, m.explored, m.grid, agent_radius=self.agent_radius, unknown=unknown)
+        occ = m.occupancy if occupancy is None else occupancy
+        ng = NavGrid.from_map(occ, m.explored, m.grid, agent_radius=self.agent_radius, unknown=unknown)
         return self.navigator.apply_memory(ng)
 
     def frontiers(self) -> list[Frontier]:
@@ -1003,10 +1006,12 @@ class AgentSession:
         judged again for every open object with ``recheck=True``: the
         search does so once nothing is left to explore.
         """
-        ids = sorted(self.open_now) if recheck is True else [i for i in (recheck or ()) if i in self.swing_cells]
-        for oid in [i for i in ids if self.swing_cells.get(i) is None or self.swing_cells[i].size == 0]:
-            self.in_the_way_ids.discard(oid)  # no swing mapped: nothing to free
-        ids = [i for i in ids if i in self.swing_cells and self.swing_cells[i].size > 0]
+        ids = []
+        for oid in sorted(self.open_now) if recheck is True else (recheck or ()):
+            if oid in self.swing_cells and self.swing_cells[oid].size > 0:
+                ids.append(oid)
+            else:
+                self.in_the_way_ids.discard(oid)  # no swing mapped: nothing to free
         if ids:  # the reachability runs only when some swing is to be judged
             here = (self.pose.x, self.pose.z)
             tight = self.navigator.tight_penalty
@@ -1026,9 +1031,7 @@ class AgentSession:
 
     def _reachable_points(self, occupancy: np.ndarray, start: Point, tight: float | None) -> set[tuple[float, float]]:
         """Lattice points (x, z) reachable from ``start`` over floor the map has seen, with ``occupancy``."""
-        m = self.map
-        ng = self.navigator.apply_memory(NavGrid.from_map(occupancy, m.explored, m.grid, agent_radius=self.agent_radius,
-                                                          unknown="pessimistic"))
+        ng = self.navgrid("pessimistic", occupancy)
         cost = path_cost_field(ng, start, tight_penalty=tight)
         return {(round(float(x), 3), round(float(z), 3)) for x, z in ng.points(np.isfinite(cost))}
 
