@@ -158,6 +158,8 @@ class OfflineController:
         self._rewalked: Counter[str] = Counter()  # handle -> rounds of walks tried again after the search ran dry
         self._surface_looks: dict[str, set[int]] = {}  # searched class -> surface frontier ids walked to
         self._searching: dict[str, tuple[str, ...]] = {}  # handle opened to search -> the classes looked for
+        self._clear_walks: set[str] = set()  # open doors in the way walked to, to close them (one walk each)
+        self._clearing: str | None = None  # the door the last action walked to, to close it
 
     def reset(self) -> None:
         """Forget sub-plan progress and failed search moves (a new episode)."""
@@ -167,6 +169,7 @@ class OfflineController:
         self._surface_looks = {}
         self._swapped = {}
         self._searching = {}
+        self._clear_walks, self._clearing = set(), None
 
     # --------------------------------------------------------------- main
     def act(self, step: PlanStep, frontiers: Sequence[Any], map_view: MapView) -> Action:
@@ -205,7 +208,7 @@ class OfflineController:
             return Action(kind="done", reason=f"already holding {step.target}", completes_step=True)
         last = self._last
         self._advance(step, map_view)
-        close = self._close_after_search(last, map_view)
+        close = self._close_after_search(last, map_view) or self._close_on_arrival(last, map_view)
         if close is not None:
             return close
         if map_view.last_action_success is False and last is not None and last not in self._refaced \
@@ -587,17 +590,39 @@ class OfflineController:
 
     def _clear_the_way(self, target: str, view: MapView) -> Action | None:
         """With nothing left to explore, close the nearest open receptacle whose door cuts off seen
-        floor (walking to it first): the frontiers behind it count again."""
+        floor: the frontiers behind it count again.
+
+        One walk per door (:attr:`_clear_walks`), and the close follows the
+        walk at once (:meth:`_close_on_arrival`). Why: the walk itself maps
+        new floor, so a frontier showed up on arrival, the search explored
+        it, ran dry again and walked back to the same far drawer: 250 actions
+        for one close (LLM-Planner on val_long_large_s3:9).
+        """
         blocking = [o for o in (view.get(h) for h in view.in_the_way)
                     if o is not None and _closable(o) and not self._given_up(("close", o.handle), ("navigate", o.handle))]
-        if not blocking:
+        at_hand = [o for o in blocking if view.reachable(o.handle, self.reach_m)]
+        walkable = [o for o in blocking if o.handle not in self._clear_walks]
+        if not at_hand and not walkable:
             return None
-        o = min(blocking, key=lambda b: (b.distance_m, b.handle))
+        o = min(at_hand or walkable, key=lambda b: (b.distance_m, b.handle))
         why = f"{target} is not on the map and nothing is left to explore; the open {o.handle} is in the way"
-        arrived = self._last == ("navigate", o.handle) and view.last_action_success is True
-        if arrived or view.reachable(o.handle, self.reach_m):
+        if at_hand:
             return Action(kind="close", target=o.handle, reason=why + ": close it")
+        self._clear_walks.add(o.handle)
+        self._clearing = o.handle
         return Action(kind="navigate", target=o.handle, reason=why + "; walk to it first")
+
+    def _close_on_arrival(self, last: tuple[str, Any] | None, view: MapView) -> Action | None:
+        """Close the open door the last walk went to for :meth:`_clear_the_way`, whatever the search
+        would do next: the walk was made for that close."""
+        clearing, self._clearing = self._clearing, None
+        if clearing is None or last != ("navigate", clearing) or view.last_action_success is not True \
+                or clearing not in view.in_the_way:
+            return None
+        o = view.get(str(last[1]))
+        if o is None or not _closable(o) or self._given_up(("close", o.handle)):
+            return None
+        return Action(kind="close", target=o.handle, reason=f"walked to {o.handle}: its open door is in the way, close it")
 
     def _look_in(self, box: KnownObjectView, why: str, view: MapView,
                  searching: Sequence[str] = ()) -> Action:

@@ -456,6 +456,38 @@ def test_with_nothing_left_to_explore_an_open_door_in_the_way_is_closed(controll
     assert controller.act(step("navigate", "Knife"), [], near).kind == "close"
 
 
+def test_the_walk_to_a_door_in_the_way_is_made_once_and_ends_in_the_close(controller: OfflineController) -> None:
+    """LLM-Planner on val_long_large_s3:9: the walk to a far drawer in the way mapped a new frontier,
+    the search explored it, ran dry, and walked back: 250 actions for one close."""
+    far = MapView(known_objects=[obj("Drawer_2", 4.0, is_open=True)], opened=["Drawer_2"], searched=["Drawer_2"],
+                  in_the_way=["Drawer_2"], exhausted=True, step=9)
+    assert (controller.act(step("navigate", "Knife"), [], far).kind, controller._clearing) == ("navigate", "Drawer_2")
+    # arrived, though its pose is past reach, and the walk mapped a frontier: the close comes first
+    fresh = [FrontierView(id=11, label="A", centroid_xz=(0, 0), size=60, distance_m=3.0)]
+    arrived = far.model_copy(update={"known_objects": [obj("Drawer_2", 1.6, is_open=True)], "frontiers": fresh,
+                                     "exhausted": False, "last_action_success": True, "step": 10})
+    act = controller.act(step("navigate", "Knife"), [], arrived)
+    assert (act.kind, act.target) == ("close", "Drawer_2") and "walked to" in act.reason
+    # the close failed and the search ran dry again, far from it: no second walk to the same door
+    failed = far.model_copy(update={"last_action_success": False, "step": 11})
+    assert controller.act(step("navigate", "Knife"), [], failed).kind != "close"
+    again = far.model_copy(update={"last_action_success": True, "step": 14})
+    act = controller.act(step("navigate", "Knife"), [], again)
+    assert (act.kind, act.target) != ("navigate", "Drawer_2"), act
+
+
+def test_a_walk_to_a_door_for_another_reason_does_not_close_it(controller: OfflineController) -> None:
+    """Only the walk made to clear the way ends in a close: a later walk the plan asks for does not."""
+    far = MapView(known_objects=[obj("Drawer_2", 4.0, is_open=True)], opened=["Drawer_2"], searched=["Drawer_2"],
+                  in_the_way=["Drawer_2"], exhausted=True, step=9)
+    assert controller.act(step("navigate", "Knife"), [], far).kind == "navigate"
+    controller.act(step("navigate", "Knife"), [], far.model_copy(update={"last_action_success": False, "step": 10}))
+    go = step("navigate", "Drawer_2", index=1)  # the plan moved on: put something in it
+    assert controller.act(go, [], far.model_copy(update={"step": 11})).kind == "navigate"
+    arrived = far.model_copy(update={"last_action_success": True, "step": 12})
+    assert controller.act(go, [], arrived).kind != "close"
+
+
 def test_what_was_opened_to_search_stays_open_when_the_target_is_inside(controller: OfflineController) -> None:
     shut = MapView(known_objects=[obj("Drawer_1", 0.8, is_open=False)], step=5)
     assert controller.act(step("navigate", "Knife"), [], shut).kind == "open"
