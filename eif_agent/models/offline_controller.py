@@ -160,6 +160,7 @@ class OfflineController:
         self._searching: dict[str, tuple[str, ...]] = {}  # handle opened to search -> the classes looked for
         self._clear_walks: set[str] = set()  # open doors in the way walked to, to close them (one walk each)
         self._clearing: str | None = None  # the door the last action walked to, to close it
+        self._retry: tuple[str, tuple[str, ...], Any] | None = None  # search open to retry after facing it
 
     def reset(self) -> None:
         """Forget sub-plan progress and failed search moves (a new episode)."""
@@ -169,7 +170,7 @@ class OfflineController:
         self._surface_looks = {}
         self._swapped = {}
         self._searching = {}
-        self._clear_walks, self._clearing = set(), None
+        self._clear_walks, self._clearing, self._retry = set(), None, None
 
     # --------------------------------------------------------------- main
     def act(self, step: PlanStep, frontiers: Sequence[Any], map_view: MapView) -> Action:
@@ -207,15 +208,22 @@ class OfflineController:
             # e.g. a chat's second instruction about the object already in hand
             return Action(kind="done", reason=f"already holding {step.target}", completes_step=True)
         last = self._last
+        failed_search = self._searching.get(str(last[1])) if last is not None and last[0] == "open" \
+            and map_view.last_action_success is False else None
         self._advance(step, map_view)
         close = self._close_after_search(last, map_view) or self._close_on_arrival(last, map_view)
         if close is not None:
             return close
+        retry = self._open_on_arrival(last, map_view)
+        if retry is not None:
+            return retry
         if map_view.last_action_success is False and last is not None and last not in self._refaced \
                 and last[0] not in ("navigate", "explore", "done") and map_view.get(last[1]) is not None:
             # an interaction failed within reach: the object may be out of the frame, so walk to its
             # interaction pose (which faces it) and try once more, rather than retrying blind
             self._refaced.add(last)
+            if failed_search is not None:
+                self._retry = (str(last[1]), failed_search, self._key)
             return Action(kind="navigate", target=str(last[1]), reason=f"{last[0]} {last[1]} failed: face it first")
         plan = subplan(step, map_view)
         while self._index < len(plan) - 1 and self._satisfied(plan[self._index], map_view):
@@ -623,6 +631,26 @@ class OfflineController:
         if o is None or not _closable(o) or self._given_up(("close", o.handle)):
             return None
         return Action(kind="close", target=o.handle, reason=f"walked to {o.handle}: its open door is in the way, close it")
+
+    def _open_on_arrival(self, last: tuple[str, Any] | None, view: MapView) -> Action | None:
+        """Open the receptacle a search's failed open walked to face (see :meth:`_decide`), once there.
+
+        Why: the search picks what to open by distance, and the walk to face
+        one moves the agent nearer another. Two cabinets side by side then
+        took turns: each open failed facing away, each walk to face one chose
+        the other, and after two failures each the cabinet that held the mug
+        was given up unopened (val_long_large_s17:5, which then spent its
+        budget searching the house).
+        """
+        retry, self._retry = self._retry, None
+        if retry is None or last != ("navigate", retry[0]) or view.last_action_success is not True \
+                or retry[2] != self._key:
+            return None
+        handle, wanted, _ = retry
+        if handle in view.opened or handle in view.searched or view.get(handle) is None:
+            return None
+        self._searching[handle] = wanted
+        return Action(kind="open", target=handle, reason=f"facing {handle} now: open it to look for {wanted[0]}")
 
     def _look_in(self, box: KnownObjectView, why: str, view: MapView,
                  searching: Sequence[str] = ()) -> Action:

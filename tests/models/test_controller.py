@@ -488,6 +488,27 @@ def test_a_walk_to_a_door_for_another_reason_does_not_close_it(controller: Offli
     assert controller.act(go, [], arrived).kind != "close"
 
 
+def test_a_search_open_that_failed_is_retried_on_the_receptacle_walked_to(controller: OfflineController) -> None:
+    """val_long_large_s17:5: two cabinets side by side took turns. Each open failed facing away, each
+    walk to face one put the other nearer, and the cabinet holding the mug was given up unopened."""
+    a = MapView(known_objects=[obj("Cabinet_1", 0.9, is_open=False), obj("Cabinet_2", 0.7, is_open=False)], step=5)
+    assert (controller.act(step("navigate", "Mug"), [], a).target) == "Cabinet_2"
+    failed = a.model_copy(update={"last_action_success": False, "step": 5})
+    act = controller.act(step("navigate", "Mug"), [], failed)
+    assert (act.kind, act.target) == ("navigate", "Cabinet_2") and "face it" in act.reason
+    # the walk arrived facing Cabinet_2, and Cabinet_1 is now the nearer one
+    there = MapView(known_objects=[obj("Cabinet_1", 0.5, is_open=False), obj("Cabinet_2", 0.8, is_open=False)],
+                    last_action_success=True, step=8)
+    act = controller.act(step("navigate", "Mug"), [], there)
+    assert (act.kind, act.target) == ("open", "Cabinet_2"), act
+    # and it counts as a search open: empty and in the way, it is closed again
+    empty = there.model_copy(update={"known_objects": [obj("Cabinet_1", 0.5, is_open=False),
+                                                       obj("Cabinet_2", 0.8, is_open=True)],
+                                     "opened": ["Cabinet_2"], "searched": ["Cabinet_2"], "in_the_way": ["Cabinet_2"],
+                                     "step": 9})
+    assert (controller.act(step("navigate", "Mug"), [], empty).kind) == "close"
+
+
 def test_what_was_opened_to_search_stays_open_when_the_target_is_inside(controller: OfflineController) -> None:
     shut = MapView(known_objects=[obj("Drawer_1", 0.8, is_open=False)], step=5)
     assert controller.act(step("navigate", "Knife"), [], shut).kind == "open"
