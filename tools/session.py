@@ -59,7 +59,14 @@ from eif_agent.mapping.navigation import (
     walk_plan,
 )
 from eif_agent.mapping.objects import OPENABLE_RECEPTACLES, KnownObject
-from eif_agent.mapping.poses import InteractionPose, Support, box_entry, plan_interaction
+from eif_agent.mapping.poses import (
+    InteractionPlan,
+    InteractionPose,
+    Support,
+    box_entry,
+    interaction_pose,
+    plan_interaction,
+)
 from eif_agent.mapping.semantic_map import SemanticMap
 from eif_agent.mapping.surfaces import extract_surface_frontiers
 from eif_agent.perception.attention import RegionAttention
@@ -95,10 +102,23 @@ SURFACE_FIRST_ID = 100_000
 POSE_TIERS = ((0.2, 0.1), (0.05, 0.0), (0.0, 0.0))
 #: Pose searches per navigate_to_object: the first from the map as it is, then re-aimed on arrival.
 POSE_ATTEMPTS = 3
+#: Below this visible fraction (of the pose search's best pose), a pose from which the agent saw the
+#: object within reach (:attr:`AgentSession.sighted_from`) is walked to instead: the map's geometry
+#: is then less evidence than the sighting.
+SIGHTING_TRUST = 0.05
 #: Steps a walk round to another face of an opened receptacle may take: the faces of one piece of
 #: furniture are a few metres apart; a longer walk means the way round is not known, and the steps
 #: are better spent exploring.
 LOOK_INSIDE_STEP_LIMIT = 40
+#: Metres above an opened box's floor that count as its floor, where a flat thing (a key chain, a
+#: CD) lies below the rim: see :meth:`AgentSession._floor_look`.
+BOX_FLOOR_BAND_M = 0.05
+#: A walk to see more of an opened box's floor must show at least this much more of it (fraction
+#: of its sample points) than the pose the agent stands at.
+BOX_FLOOR_GAIN = 0.25
+#: Metres from a box's footprint a pose may be to look down into it: closer than the usual 0.3 m,
+#: since a box on a dresser shows its floor only from beside it.
+BOX_FLOOR_MIN_DISTANCE_M = 0.15
 #: Metres round an openable's closed footprint within which the look after its opening may show
 #: the door or drawer swung out (a fridge door is ~0.8 m wide): those newly blocked cells are given
 #: back when the agent closes it (:meth:`AgentSession._swing_cells`).
@@ -460,6 +480,7 @@ class AgentSession:
     frontier_attempts: dict[int, int] = field(default_factory=dict)
     frontier_walks: list[tuple[float, float]] = field(default_factory=list)  # centroids walked to, in order
     blind_spots: dict[str, list[Point]] = field(default_factory=dict)  # objectId -> poses it did not show from
+    sighted_from: dict[str, Pose] = field(default_factory=dict)  # objectId -> last pose in reach that showed it
     open_now: set[str] = field(default_factory=set)  # objectIds this agent opened and has not closed
     swing_cells: dict[str, np.ndarray] = field(default_factory=dict)  # opened objectId -> cells its opening filled
     in_the_way_ids: set[str] = field(default_factory=set)  # open objects whose doors cut off known floor
@@ -604,10 +625,18 @@ class AgentSession:
         self._sync_held(obs)  # first: the frame after a pickup must not map the object in hand
         self._fold(obs)
         self.obs = obs
+        self._note_sightings(obs)
         self._confirm_openings(obs.pose)
         self.record({"event": "step", "action": action, "args": args, "success": obs.last_action_success,
                      "error": obs.error_message, "pose": obs.pose})
         return obs
+
+    def _note_sightings(self, obs: Observation) -> None:
+        """Remember, per object in the frame and within reach, the pose that shows it (:attr:`sighted_from`)."""
+        for oid in set(obs.segments.values()):
+            known = self.map.objects.get(oid)
+            if known is not None and footprint_distance(known, obs.pose.x, obs.pose.z) <= self.reach:
+                self.sighted_from[oid] = obs.pose
 
     def _fold(self, obs: Observation) -> None:
         """Fold one frame into the map (:func:`~eif_agent.mapping.explore.fold_frame`), stamped with this step."""
@@ -827,6 +856,9 @@ class AgentSession:
         intr = self.obs.intrinsics
         modes: tuple[Literal["optimistic", "pessimistic"], ...] = ("pessimistic", "optimistic")
         blind = self.blind_spots.get(obj.object_id, [])
+        # once a pose failed to show a thing in an open-topped container, poses beside the container
+        # count too: a CD on a box floor on a dresser shows only from 0.25 m (val_long_large_s17:29)
+        near = BOX_FLOOR_MIN_DISTANCE_M if blind and support is not None and support.opening == "top" else 0.3
         for avoid in ((blind, []) if blind else ([],)):
             for visible, margin in POSE_TIERS:
                 for unknown in modes:
@@ -834,7 +866,7 @@ class AgentSession:
                         obj.footprint, obj.y_range, self.navgrid(unknown), self.map.occupancy, self.map.grid,
                         self.pose, reach=self.reach, camera_height=intr.camera_height, hfov=intr.hfov_deg,
                         obstacle_height=self.map.height, support=support, min_visible=visible, margin=margin,
-                        avoid=avoid,
+                        avoid=avoid, min_distance=near,
                     )
                     if plan is not None:
                         return plan.pose, unknown
@@ -861,14 +893,23 @@ class AgentSession:
             # Not a fridge or microwave: its pose faces the door, through which the agent puts and takes
             return self._nav_result(start, True, "arrived", handle, obj.object_id)
         why = "no interaction pose"
+        sighted = self.sighted_from.get(obj.object_id)
         for _ in range(POSE_ATTEMPTS):
             obj = self.known(obj.object_id) or obj
             found = self.interaction_pose(obj)
-            if found is None:
+            target: Pose | InteractionPose
+            if sighted is not None and (found is None or found[0].visible_fraction < SIGHTING_TRUST
+                                        or obj.object_id in self.blind_spots) \
+                    and (sighted.x, sighted.z) not in self.blind_spots.get(obj.object_id, []):
+                # the map's geometry says no pose shows it (or one failed to), yet a pose did: a CD on
+                # the floor of a box showed in a grazing look over its rim (val_long_large_s17:29)
+                target, unknown, sighted = sighted, "pessimistic", None
+            elif found is None:
                 why = "no interaction pose"
                 break
-            pose, unknown = found
-            ok, why = self._walk([(pose.x, pose.z)], final_yaw=pose.yaw, final_horizon=pose.horizon,
+            else:
+                target, unknown = found
+            ok, why = self._walk([(target.x, target.z)], final_yaw=target.yaw, final_horizon=target.horizon,
                                  unknown=unknown)
             if ok and obj.object_id in self.in_view():
                 return self._nav_result(start, True, "arrived", handle, obj.object_id)
@@ -940,6 +981,7 @@ class AgentSession:
             self.map.note_held(obj.object_id)
             self.held = obj.object_id
             self.map.forget(obj.object_id)
+            self.sighted_from.pop(obj.object_id, None)  # it moves with the hand
         elif kind == "put":
             self.map.note_held(None)
             self.held = None  # the frame after the put mapped it where it landed, if it shows
@@ -1116,17 +1158,47 @@ class AgentSession:
         self.sweep()
         if not self.seen_inside(rec.object_id):
             self._walk_to_look_in(rec, "top")
+        floor = self._floor_look(rec)
+        if floor is not None:
+            self._walk_to_look_in(rec, "top", plan=floor)
         return self.inside(rec.object_id)
 
-    def _walk_to_look_in(self, rec: KnownObject, opening: float | str) -> bool:
-        """Walk (within :data:`LOOK_INSIDE_STEP_LIMIT`) to a pose that sees into ``rec`` through
-        ``opening`` and sweep there; False if no such pose or the walk failed."""
+    def _floor_look(self, rec: KnownObject) -> InteractionPlan | None:
+        """A pose that shows an opened box's floor better (by :data:`BOX_FLOOR_GAIN`) than here, or None.
+
+        Why: something seen inside is no proof that the inside was seen. A
+        pen at the far side of a box on a dresser showed from a metre away,
+        while the key chain on the box floor hid behind the near rim
+        (val_long_large_s7:5); boxes are deep, and from the usual distance
+        only their far wall shows. The floor band (:data:`BOX_FLOOR_BAND_M`)
+        is judged with the open-topped sight rule, from here and from every
+        pose down to :data:`BOX_FLOOR_MIN_DISTANCE_M` from the box.
+        """
         intr = self.obs.intrinsics
-        plan = plan_interaction(
-            rec.footprint, rec.y_range, self.navgrid("optimistic"), self.map.occupancy, self.map.grid,
-            self.pose, reach=self.reach, camera_height=intr.camera_height, hfov=intr.hfov_deg,
-            obstacle_height=self.map.height, support=Support(rec.footprint, rec.y_range, opening),
-        )
+        y0 = rec.y_range[0]
+        band = (y0, min(y0 + BOX_FLOOR_BAND_M, rec.y_range[1]))
+        ng = self.navgrid("optimistic")
+        here_xz = (self.pose.x, self.pose.z)
+        kw: dict[str, Any] = dict(reach=self.reach, camera_height=intr.camera_height, hfov=intr.hfov_deg,
+                                  obstacle_height=self.map.height, support=Support(rec.footprint, rec.y_range, "top"))
+        here = interaction_pose(rec.footprint, band, ng, self.map.occupancy, self.map.grid, start_xz=here_xz,
+                                only=here_xz, min_visible=0.0, min_distance=0.0, **kw)
+        seen = here.visible_fraction if here is not None else 0.0
+        if seen >= 1.0 - BOX_FLOOR_GAIN:
+            return None
+        return plan_interaction(rec.footprint, band, ng, self.map.occupancy, self.map.grid, self.pose,
+                                min_visible=seen + BOX_FLOOR_GAIN, min_distance=BOX_FLOOR_MIN_DISTANCE_M, **kw)
+
+    def _walk_to_look_in(self, rec: KnownObject, opening: float | str, plan: InteractionPlan | None = None) -> bool:
+        """Walk (within :data:`LOOK_INSIDE_STEP_LIMIT`) to a pose that sees into ``rec`` through
+        ``opening`` (or to ``plan``'s) and sweep there; False if no such pose or the walk failed."""
+        intr = self.obs.intrinsics
+        if plan is None:
+            plan = plan_interaction(
+                rec.footprint, rec.y_range, self.navgrid("optimistic"), self.map.occupancy, self.map.grid,
+                self.pose, reach=self.reach, camera_height=intr.camera_height, hfov=intr.hfov_deg,
+                obstacle_height=self.map.height, support=Support(rec.footprint, rec.y_range, opening),
+            )
         if plan is None:
             return False
         p = plan.pose

@@ -309,6 +309,7 @@ def interaction_pose(
     opening_inset: float = 0.05,
     floor_height: float = 0.02,
     avoid: Sequence[Point] = (),
+    only: Point | None = None,
 ) -> InteractionPose | None:
     """The best lattice pose from which the target will be in the frame and in reach, or None.
 
@@ -325,7 +326,8 @@ def interaction_pose(
     safety margin. ``avoid`` lists lattice points already tried from which
     the target did not show (something the map cannot see hid it: a bat just
     put in a floor-level sink hides its faucet from the front); they are left
-    out of the candidates.
+    out of the candidates. ``only`` keeps one lattice point (how well the
+    target shows from where the agent stands, whatever the walk rules say).
     """
     x0, z0, x1, z1 = (float(v) for v in target_footprint)
     y0, y1 = (float(v) for v in target_y_range)
@@ -357,6 +359,8 @@ def interaction_pose(
     keep = (dist >= min_distance) & (dist <= far)
     for ax, az in avoid:
         keep &= (np.abs(pts[:, 0] - ax) > 1e-3) | (np.abs(pts[:, 1] - az) > 1e-3)
+    if only is not None:
+        keep &= (np.abs(pts[:, 0] - only[0]) <= 1e-3) & (np.abs(pts[:, 1] - only[1]) <= 1e-3)
     pts, dist = pts[keep], dist[keep]
     if len(pts) == 0:
         return None

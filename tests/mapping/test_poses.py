@@ -160,6 +160,26 @@ def test_points_the_target_did_not_show_from_are_left_out() -> None:
     assert 0.3 <= second.distance <= 1.4  # still a pose in reach
 
 
+def test_only_judges_the_one_point_asked_for_and_a_box_floor_shows_better_from_beside_it() -> None:
+    """A box 0.28 m deep on a 0.9 m dresser: from a metre off, its near rim hides its floor; from
+    beside the box more of it shows (val_long_large_s7:5, s9:36). ``only`` is how the look inside
+    tells what the spot it stands on shows."""
+    s = room()
+    dresser = (2.5, 2.5, 3.5, 3.0)
+    s.box(dresser, 0.9)
+    box, rim = (2.8, 2.55, 3.2, 2.95), 1.18
+    s.box(box, rim)
+    floor = (0.9, 0.95)
+    ng = s.navgrid()
+    kw = dict(obstacle_height=s.height, support=Support(box, (0.9, rim), "top"), min_visible=0.0, min_distance=0.0)
+    far = interaction_pose(box, floor, ng, s.occ, s.grid, start_xz=(3.0, 1.5), only=(3.0, 1.5), **kw)
+    assert far is not None and (far.x, far.z) == (3.0, 1.5)
+    near = interaction_pose(box, floor, ng, s.occ, s.grid, start_xz=(3.0, 1.5),
+                            **{**kw, "min_visible": far.visible_fraction + 0.25, "min_distance": 0.15})
+    assert near is not None and near.visible_fraction >= far.visible_fraction + 0.25
+    assert near.distance < 0.5  # beside the dresser, looking down into the box
+
+
 def test_a_big_object_is_seen_by_its_near_part() -> None:
     s = room()
     counter = (0.0, 0.0, 6.0, 0.6)  # 6 m along the south wall

@@ -172,6 +172,35 @@ def test_navigate_to_an_object_in_view_and_in_reach_stays_put() -> None:
     assert res.ok and res.in_view and (s.pose, s.steps) == (pose, steps)
 
 
+def test_a_pose_that_showed_the_object_is_walked_to_when_the_map_says_none_shows_it(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """val_long_large_s17:29: a CD on a box floor showed in a grazing look over the rim, while the
+    map's box said no pose shows it; three walks to poses that "might" gave the CD up."""
+    s, _ = make_session()
+    s.look_around()
+    sofa = s.map.find("Sofa")[0]
+    seen_at = s.sighted_from.get(sofa.object_id)
+    assert seen_at is not None and footprint_distance(sofa, seen_at.x, seen_at.z) <= s.reach
+    while sofa.object_id in s.in_view():  # turn it out of the frame: the walk must go somewhere
+        s.step("RotateLeft")
+    found = s.interaction_pose(s.known(sofa.object_id))
+    assert found is not None
+    hopeless = (replace(found[0], visible_fraction=0.0), found[1])
+    monkeypatch.setattr(s, "interaction_pose", lambda obj: hopeless)
+    walks = []
+    real_walk = s._walk
+
+    def walk(points, **kw):  # type: ignore[no-untyped-def]
+        walks.append((points[0], kw["final_yaw"], kw["final_horizon"]))
+        return real_walk(points, **kw)
+
+    monkeypatch.setattr(s, "_walk", walk)
+    s.sighted_from[sofa.object_id] = seen_at
+    res = s.navigate_to_object(sofa.handle)
+    assert walks[0] == ((seen_at.x, seen_at.z), seen_at.yaw, seen_at.horizon)
+    assert res.ok and sofa.object_id in s.in_view()
+
+
 def test_interact_checks_what_the_agent_knows_first() -> None:
     s, _ = make_session()
     s.look_around()
@@ -393,7 +422,8 @@ def test_an_opened_box_is_looked_into_from_above_and_no_face_is_guessed(monkeypa
     box = _known("Box|1", (1.0, 1.0, 1.4, 1.4), (0.75, 1.03))
     supports = _record_look_in_pose_searches(monkeypatch, s)
     s.look_inside(box)
-    assert [sup.opening for sup in supports] == ["top"] and "Box|1" not in s.openings
+    # the look over the rim, then the look for more of its floor (_floor_look): both open-topped
+    assert [sup.opening for sup in supports] == ["top", "top"] and "Box|1" not in s.openings
     s._confirm_opening(box, Pose(0.0, 1.2, 90.0, 30.0))  # contents seen from the west: still no face
     assert "Box|1" not in s.openings
     cd = _known("CD|1", (1.15, 1.15, 1.25, 1.25), (0.77, 0.78), receptacle="Box|1")
