@@ -894,7 +894,9 @@ class AgentSession:
             return self._nav_result(start, True, "arrived", handle, obj.object_id)
         why = "no interaction pose"
         sighted = self.sighted_from.get(obj.object_id)
-        for _ in range(POSE_ATTEMPTS):
+        # the walk to a sighting is an attempt of its own: the scene may have changed since (a bat put
+        # into a sink hides the faucet seen before), and the searched poses keep their three tries
+        for _ in range(POSE_ATTEMPTS + (sighted is not None)):
             obj = self.known(obj.object_id) or obj
             found = self.interaction_pose(obj)
             target: Pose | InteractionPose
