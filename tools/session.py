@@ -60,6 +60,7 @@ from eif_agent.mapping.navigation import (
 )
 from eif_agent.mapping.objects import OPENABLE_RECEPTACLES, KnownObject
 from eif_agent.mapping.poses import (
+    MIN_POSE_DISTANCE_M,
     InteractionPlan,
     InteractionPose,
     Support,
@@ -858,7 +859,8 @@ class AgentSession:
         blind = self.blind_spots.get(obj.object_id, [])
         # once a pose failed to show a thing in an open-topped container, poses beside the container
         # count too: a CD on a box floor on a dresser shows only from 0.25 m (val_long_large_s17:29)
-        near = BOX_FLOOR_MIN_DISTANCE_M if blind and support is not None and support.opening == "top" else 0.3
+        near = BOX_FLOOR_MIN_DISTANCE_M if blind and support is not None and support.opening == "top" \
+            else MIN_POSE_DISTANCE_M
         for avoid in ((blind, []) if blind else ([],)):
             for visible, margin in POSE_TIERS:
                 for unknown in modes:

@@ -58,6 +58,11 @@ PREFERRED_DISTANCE = (
 )  #: metres: close enough for a margin, far enough to see the object whole
 
 
+#: Metres from the target's footprint the nearest pose may be: nearer, a thing fills the frame or
+#: sits under the camera.
+MIN_POSE_DISTANCE_M = 0.3
+
+
 @dataclass(frozen=True)
 class Support:
     """What the target rests on or in, as the map knows it.
@@ -294,7 +299,7 @@ def interaction_pose(
     hfov: float = 90.0,
     *,
     margin: float = 0.1,
-    min_distance: float = 0.3,
+    min_distance: float = MIN_POSE_DISTANCE_M,
     obstacle_height: np.ndarray | None = None,
     support: Support | None = None,
     start_xz: Point | None = None,
@@ -524,6 +529,7 @@ def plan_interaction(
 
 __all__ = [
     "HORIZONS",
+    "MIN_POSE_DISTANCE_M",
     "InteractionPlan",
     "InteractionPose",
     "Support",

@@ -627,7 +627,7 @@ class OfflineController:
         if clearing is None or last != ("navigate", clearing) or view.last_action_success is not True \
                 or clearing not in view.in_the_way:
             return None
-        o = view.get(str(last[1]))
+        o = view.get(clearing)
         if o is None or not _closable(o) or self._given_up(("close", o.handle)):
             return None
         return Action(kind="close", target=o.handle, reason=f"walked to {o.handle}: its open door is in the way, close it")
