@@ -45,7 +45,7 @@ frontiers and the :class:`~eif_agent.models.base.MapView`.
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -84,13 +84,21 @@ REWALK_LIMIT = 3
 #: val_abstract_large_s3:13), and a planner that re-plans only when the search gives up would get
 #: its turn too late.
 SURFACE_LOOK_LIMIT = 3
+#: Open drawers or doors of the agent's own whose centre lies this near (m) an open-topped box about to be
+#: looked into are closed first: on the same dresser they stand where the poses that see in over its rim are.
+BESIDE_BOX_M = 1.0
 _STATE_ACTIONS = frozenset({"open", "close", "toggle_on", "toggle_off"})
 
 SubAction = tuple[str, str | None]
 
 
-def subplan(step: PlanStep, view: MapView) -> list[SubAction]:
-    """The simulator-level actions of one step, as (kind, target handle or class)."""
+def subplan(step: PlanStep, view: MapView, used: Mapping[str, str] | None = None) -> list[SubAction]:
+    """The simulator-level actions of one step, as (kind, target handle or class).
+
+    ``used`` maps a planned handle to the instance used instead this step (a
+    full sink basin given up for another): a clean's faucet is the one by the
+    basin the object went into, whichever the plan named.
+    """
     t, r = step.target, step.receptacle
     if step.action == "heat":
         return [("open", r), ("put", r), ("close", r), ("toggle_on", r), ("toggle_off", r), ("open", r),
@@ -98,7 +106,7 @@ def subplan(step: PlanStep, view: MapView) -> list[SubAction]:
     if step.action == "cool":
         return [("open", r), ("put", r), ("close", r), ("open", r), ("pickup", t), ("close", r)]
     if step.action == "clean":
-        faucet = _faucet_near(r, view)
+        faucet = _faucet_near((used or {}).get(r or "", r), view)
         taps = [("toggle_on", faucet), ("toggle_off", faucet)] if faucet else []
         return [("put", r), *taps, ("pickup", t)]
     if step.action == "put":
@@ -225,7 +233,7 @@ class OfflineController:
             if failed_search is not None:
                 self._retry = (str(last[1]), failed_search, self._key)
             return Action(kind="navigate", target=str(last[1]), reason=f"{last[0]} {last[1]} failed: face it first")
-        plan = subplan(step, map_view)
+        plan = subplan(step, map_view, self._swapped)
         while self._index < len(plan) - 1 and self._satisfied(plan[self._index], map_view):
             self._index += 1
         if self._index >= len(plan):
@@ -319,7 +327,7 @@ class OfflineController:
 
     def _interact(self, kind: str, target: str, final: bool, step: PlanStep, view: MapView) -> Action:
         self._pending = self._index
-        what = f" ({step.action} {step.target}, {self._index + 1}/{len(subplan(step, view))})" \
+        what = f" ({step.action} {step.target}, {self._index + 1}/{len(subplan(step, view, self._swapped))})" \
             if step.action in ("heat", "cool", "clean", "put") else ""
         return Action(kind=kind, target=target, completes_step=final,  # type: ignore[arg-type]
                       reason=f"{target} is within reach{what}")
@@ -334,7 +342,7 @@ class OfflineController:
             return
         if self._pending is None:
             return
-        plan = subplan(step, view)
+        plan = subplan(step, view, self._swapped)
         kind = plan[min(self._pending, len(plan) - 1)][0]
         if view.last_action_success is False:
             self._failures += 1
@@ -570,6 +578,28 @@ class OfflineController:
                                      "were given up: try again")
         return None
 
+    def _open_beside(self, box: KnownObjectView, view: MapView, wanted: Sequence[str]) -> KnownObjectView | None:
+        """An open drawer or door beside the open-topped ``box`` that this controller opened, that holds none
+        of ``wanted`` and is within reach: close it before looking into the box.
+
+        Why: a box's inside shows only over its near rim, from close by, and on
+        a dresser those poses are where its drawers stand out once opened. The
+        drawers were searched first (they usually keep the small thing looked
+        for), then every pose for the box lay among them: the key chain on the
+        box floor never showed (val_long_large_s7:5), nor the cloth in a box on
+        a dresser whose three drawers were open (long_large_40:30). A failed
+        close is not re-faced, and each one is tried once.
+        """
+        cat = default_catalog()
+        if box.object_type not in cat or not cat.get(box.object_type).opens_on_top:
+            return None
+        near = [o for o in view.known_objects
+                if self._open.get(o.handle) is True and o.handle in view.opened and _closable(o)
+                and (o.x - box.x) ** 2 + (o.z - box.z) ** 2 <= BESIDE_BOX_M ** 2
+                and ("close", o.handle) not in self._failed and view.reachable(o.handle, self.reach_m)
+                and not any(w.receptacle == o.handle for c in wanted for w in view.of_type(c))]
+        return min(near, key=lambda o: (o.distance_m, o.handle)) if near else None
+
     def _close_after_search(self, last: tuple[str, Any] | None, view: MapView) -> Action | None:
         """Close what was just opened to search, when it holds none of what was looked for and its
         open door stands in the way (``MapView.in_the_way``).
@@ -666,6 +696,11 @@ class OfflineController:
         """
         arrived = self._last == ("navigate", box.handle) and view.last_action_success is True
         if arrived or view.reachable(box.handle, self.reach_m):
+            beside = self._open_beside(box, view, searching)
+            if beside is not None:
+                self._refaced.add(("close", beside.handle))
+                return Action(kind="close", target=beside.handle,
+                              reason=f"{beside.handle} stands open beside {box.handle}, which opens on top: close it first")
             if searching:
                 self._searching[box.handle] = tuple(searching)
             return Action(kind="open", target=box.handle, reason=why)

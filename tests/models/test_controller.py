@@ -154,6 +154,48 @@ def test_clean_toggles_the_faucet_by_the_basin(controller: OfflineController) ->
     assert kinds == ["put", "toggle_on", "toggle_off", "pickup"]
 
 
+def test_clean_in_another_basin_runs_that_basins_faucet(controller: OfflineController) -> None:
+    """A full basin given up for another: the water must run over the one the object went into."""
+    def at(handle: str, x: float) -> KnownObjectView:
+        return KnownObjectView(handle=handle, object_type=handle.rsplit("_", 1)[0], x=x, z=0.0, distance_m=0.5)
+    s = step("clean", "Pan_1", "SinkBasin_1")
+    mv = MapView(known_objects=[at("SinkBasin_1", 0.0), at("Faucet_1", 0.1), at("SinkBasin_2", 5.0),
+                                at("Faucet_2", 5.1), at("Pan_1", 0.0)], held="Pan_1", last_action_success=True)
+    assert (controller.act(s, [], mv).kind, controller._last) == ("put", ("put", "SinkBasin_1"))
+    full = mv.model_copy(update={"last_action_success": False})
+    acts = [controller.act(s, [], full) for _ in range(3)]  # face it, full again, then the other basin
+    assert [(a.kind, a.target) for a in acts][-1] == ("put", "SinkBasin_2")
+    put = mv.model_copy(update={"held": None})
+    act = controller.act(s, [], put)
+    assert (act.kind, act.target) == ("toggle_on", "Faucet_2")
+
+
+def test_own_open_drawers_beside_a_box_are_closed_before_it_is_opened(controller: OfflineController) -> None:
+    """Drawers searched first stand where the poses that see into the box on the same dresser are."""
+    def at(handle: str, x: float, d: float = 0.8, **kw) -> KnownObjectView:
+        return KnownObjectView(handle=handle, object_type=handle.rsplit("_", 1)[0], x=x, z=0.0, distance_m=d, **kw)
+    s = step("navigate", "KeyChain")
+    drawers = [at("Drawer_1", 0.0, is_open=False), at("Drawer_2", 0.1, is_open=False),
+               at("Drawer_3", 4.0, is_open=False), at("Box_1", 0.2, 0.9, is_open=False)]
+    mv = MapView(known_objects=drawers, step=1, last_action_success=True)
+    opened: list[str] = []
+    acts = []
+    for _ in range(8):
+        act = controller.act(s, [], mv)
+        acts.append((act.kind, act.target))
+        if act.kind == "open":
+            opened.append(str(act.target))
+        elif act.kind == "close":
+            opened.remove(str(act.target))
+        searched = sorted({*mv.searched, *opened})
+        mv = mv.model_copy(update={"opened": list(opened), "searched": searched, "in_the_way": []})
+        if act.target == "Box_1" and act.kind == "open":
+            break
+    assert acts[:3] == [("open", "Drawer_1"), ("open", "Drawer_2"), ("open", "Drawer_3")]
+    # Drawer_3 stands 4 m away, on other furniture: it stays open; the two beside the box are closed
+    assert acts[3:] == [("close", "Drawer_1"), ("close", "Drawer_2"), ("open", "Box_1")]
+
+
 def test_skips_what_is_already_done(controller: OfflineController) -> None:
     s = step("cool", "Apple_1", "Fridge_1")
     mv = MapView(known_objects=[obj("Fridge_1", 0.7), obj("Apple_1", 0.7)], opened=["Fridge_1"], held=None)
