@@ -292,7 +292,12 @@ def cardinal(yaw: float) -> str:
 
 def footprint_distance(obj: KnownObject, x: float, z: float) -> float:
     """Horizontal distance from (x, z) to the nearest point of the object's seen footprint."""
-    x0, z0, x1, z1 = obj.footprint
+    return box_distance(obj.footprint, x, z)
+
+
+def box_distance(footprint: tuple[float, float, float, float], x: float, z: float) -> float:
+    """Horizontal distance from (x, z) to the nearest point of an (x0, z0, x1, z1) box."""
+    x0, z0, x1, z1 = footprint
     dx = max(x0 - x, 0.0, x - x1)
     dz = max(z0 - z, 0.0, z - z1)
     return math.hypot(dx, dz)
@@ -635,8 +640,8 @@ class AgentSession:
     def _note_sightings(self, obs: Observation) -> None:
         """Remember, per object in the frame and within reach, the pose that shows it (:attr:`sighted_from`)."""
         for oid in set(obs.segments.values()):
-            known = self.map.objects.get(oid)
-            if known is not None and footprint_distance(known, obs.pose.x, obs.pose.z) <= self.reach:
+            box = self.map.objects.footprint(oid)
+            if box is not None and box_distance(box, obs.pose.x, obs.pose.z) <= self.reach:
                 self.sighted_from[oid] = obs.pose
 
     def _fold(self, obs: Observation) -> None:

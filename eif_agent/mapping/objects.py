@@ -274,6 +274,18 @@ class ObjectMemory:
         track = self._tracks.get(oid)
         return None if track is None else self._snapshot(track)
 
+    def footprint(self, key: str) -> tuple[float, float, float, float] | None:
+        """The seen (x0, z0, x1, z1) of the object with this objectId or handle, or None.
+
+        Why not :meth:`get`: a snapshot also looks up the opened receptacle
+        that holds the object, and callers that run on every frame (the
+        session's sightings) need only the bounds.
+        """
+        track = self._tracks.get(self._by_handle.get(key, key))
+        if track is None or track.n == 0:
+            return None
+        return (track.lo[0], track.lo[2], track.hi[0], track.hi[2])
+
     def _container(self, track: _Track) -> str | None:
         """The opened receptacle whose seen box contains this object's position and height, if any."""
         if track.object_type in OPENABLE_RECEPTACLES or track.n == 0:

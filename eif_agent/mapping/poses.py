@@ -351,9 +351,11 @@ def interaction_pose(
     far = reach - margin
     cand = navgrid.walkable(tight_penalty).copy()
     steps = None
-    if start_xz is not None:
+    start = navgrid.index(*start_xz) if start_xz is not None else None
+    if start is not None and only is not None and navgrid.index(*only) == start:
+        cand[start] = True  # the one point judged is where the agent stands: no walk to cost
+    elif start_xz is not None:
         steps = path_cost_field(navgrid, start_xz, tight_penalty=tight_penalty)
-        start = navgrid.index(*start_xz)
         if start is not None:
             cand[start] = True
         cand &= np.isfinite(steps)

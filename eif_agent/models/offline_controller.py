@@ -46,6 +46,7 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -90,6 +91,18 @@ BESIDE_BOX_M = 1.0
 _STATE_ACTIONS = frozenset({"open", "close", "toggle_on", "toggle_off"})
 
 SubAction = tuple[str, str | None]
+
+
+@dataclass(frozen=True)
+class OnArrival:
+    """What a walk was made for: ``kind`` (close a door in the way, open a search candidate) on ``handle``
+    right after the walk arrives, whatever the search would choose next. ``wanted`` and ``step_key`` are
+    the classes a search open looks for and the step it belongs to."""
+
+    kind: str
+    handle: str
+    wanted: tuple[str, ...] = ()
+    step_key: Any = None
 
 
 def subplan(step: PlanStep, view: MapView, used: Mapping[str, str] | None = None) -> list[SubAction]:
@@ -167,8 +180,7 @@ class OfflineController:
         self._surface_looks: dict[str, set[int]] = {}  # searched class -> surface frontier ids walked to
         self._searching: dict[str, tuple[str, ...]] = {}  # handle opened to search -> the classes looked for
         self._clear_walks: set[str] = set()  # open doors in the way walked to, to close them (one walk each)
-        self._clearing: str | None = None  # the door the last action walked to, to close it
-        self._retry: tuple[str, tuple[str, ...], Any] | None = None  # search open to retry after facing it
+        self._on_arrival: OnArrival | None = None  # what the last walk was made for, done once it arrives
 
     def reset(self) -> None:
         """Forget sub-plan progress and failed search moves (a new episode)."""
@@ -178,7 +190,7 @@ class OfflineController:
         self._surface_looks = {}
         self._swapped = {}
         self._searching = {}
-        self._clear_walks, self._clearing, self._retry = set(), None, None
+        self._clear_walks, self._on_arrival = set(), None
 
     # --------------------------------------------------------------- main
     def act(self, step: PlanStep, frontiers: Sequence[Any], map_view: MapView) -> Action:
@@ -231,7 +243,7 @@ class OfflineController:
             # interaction pose (which faces it) and try once more, rather than retrying blind
             self._refaced.add(last)
             if failed_search is not None:
-                self._retry = (str(last[1]), failed_search, self._key)
+                self._on_arrival = OnArrival("open", str(last[1]), failed_search, self._key)
             return Action(kind="navigate", target=str(last[1]), reason=f"{last[0]} {last[1]} failed: face it first")
         plan = subplan(step, map_view, self._swapped)
         while self._index < len(plan) - 1 and self._satisfied(plan[self._index], map_view):
@@ -647,17 +659,26 @@ class OfflineController:
         if at_hand:
             return Action(kind="close", target=o.handle, reason=why + ": close it")
         self._clear_walks.add(o.handle)
-        self._clearing = o.handle
+        self._on_arrival = OnArrival("close", o.handle)
         return Action(kind="navigate", target=o.handle, reason=why + "; walk to it first")
+
+    def _arrived_for(self, kind: str, last: tuple[str, Any] | None, view: MapView) -> OnArrival | None:
+        """The :class:`OnArrival` of ``kind`` if the last action was its walk and it arrived; it is used
+        up either way (it is for the action right after that walk only)."""
+        due = self._on_arrival
+        if due is None or due.kind != kind:
+            return None
+        self._on_arrival = None
+        arrived = last == ("navigate", due.handle) and view.last_action_success is True
+        return due if arrived else None
 
     def _close_on_arrival(self, last: tuple[str, Any] | None, view: MapView) -> Action | None:
         """Close the open door the last walk went to for :meth:`_clear_the_way`, whatever the search
         would do next: the walk was made for that close."""
-        clearing, self._clearing = self._clearing, None
-        if clearing is None or last != ("navigate", clearing) or view.last_action_success is not True \
-                or clearing not in view.in_the_way:
+        due = self._arrived_for("close", last, view)
+        if due is None or due.handle not in view.in_the_way:
             return None
-        o = view.get(clearing)
+        o = view.get(due.handle)
         if o is None or not _closable(o) or self._given_up(("close", o.handle)):
             return None
         return Action(kind="close", target=o.handle, reason=f"walked to {o.handle}: its open door is in the way, close it")
@@ -672,11 +693,10 @@ class OfflineController:
         was given up unopened (val_long_large_s17:5, which then spent its
         budget searching the house).
         """
-        retry, self._retry = self._retry, None
-        if retry is None or last != ("navigate", retry[0]) or view.last_action_success is not True \
-                or retry[2] != self._key:
+        due = self._arrived_for("open", last, view)
+        if due is None or due.step_key != self._key:
             return None
-        handle, wanted, _ = retry
+        handle, wanted = due.handle, due.wanted
         if handle in view.opened or handle in view.searched or view.get(handle) is None:
             return None
         self._searching[handle] = wanted

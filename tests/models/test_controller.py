@@ -503,7 +503,7 @@ def test_the_walk_to_a_door_in_the_way_is_made_once_and_ends_in_the_close(contro
     the search explored it, ran dry, and walked back: 250 actions for one close."""
     far = MapView(known_objects=[obj("Drawer_2", 4.0, is_open=True)], opened=["Drawer_2"], searched=["Drawer_2"],
                   in_the_way=["Drawer_2"], exhausted=True, step=9)
-    assert (controller.act(step("navigate", "Knife"), [], far).kind, controller._clearing) == ("navigate", "Drawer_2")
+    assert (controller.act(step("navigate", "Knife"), [], far).kind, controller._on_arrival.handle) == ("navigate", "Drawer_2")
     # arrived, though its pose is past reach, and the walk mapped a frontier: the close comes first
     fresh = [FrontierView(id=11, label="A", centroid_xz=(0, 0), size=60, distance_m=3.0)]
     arrived = far.model_copy(update={"known_objects": [obj("Drawer_2", 1.6, is_open=True)], "frontiers": fresh,
