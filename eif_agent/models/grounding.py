@@ -10,7 +10,8 @@ Three cases, in order (the paper's claim is the third):
    *first* class while its first class is unseen (where a thing goes is the
    request's choice); an object role takes the first of its classes seen.
 3. **Known absent** (``MapView.exploration_done()``, or the planner's
-   patience is spent) → a *substitute*: a seen object that serves the same
+   patience is spent, and no seen receptacle that usually keeps the class
+   is left unopened: :func:`unopened_keepers`) → a *substitute*: a seen object that serves the same
    use, first from :data:`~eif_agent.models.commonsense.EQUIVALENTS` (a Mug
    for a Cup, a SideTable for a CoffeeTable), else the seen class nearest
    in the sentence encoder's space with cosine ≥ :data:`SUBSTITUTE_THRESHOLD`.
@@ -35,7 +36,7 @@ from typing import Any, Literal
 from eif_agent.envs.house.catalog import default_catalog
 from eif_agent.errors import UnknownObjectTypeError
 from eif_agent.models.base import KnownObjectView, MapView, Substitution, handle_class
-from eif_agent.models.commonsense import EQUIVALENTS
+from eif_agent.models.commonsense import EQUIVALENTS, STORAGE
 from eif_agent.models.embeddings import class_vectors
 
 #: Cosine a seen class needs to the wanted one to substitute for it when the table has no entry.
@@ -157,7 +158,7 @@ def ground(
     # (a named receptacle is never refused for its type: puts go with forceAction, as in ALFRED and the paper)
     infeasible = role.kind == "receptacle" and carried in default_catalog() and not any(
         _is_receptacle(c) for c in role.classes)
-    if not absent and not infeasible:
+    if not infeasible and (not absent or (not blocked and unopened_keepers(role.classes, view))):
         return Grounding(role.classes[0], role.classes[0], False, alternatives=role.classes[1:])
     # the request cannot be met as stated: the nearest feasible stand-in — but only for where things go;
     # the object an instruction is about (the tomato to inspect) is only replaced by a close equivalent
@@ -171,6 +172,33 @@ def ground(
     if sub is not None:
         return Grounding(sub.used, sub.used_type, True, substitution=sub)
     return Grounding(role.classes[0], role.classes[0], False, alternatives=role.classes[1:])
+
+
+def may_keep(receptacle_type: str, classes: Sequence[str], usual: bool = True) -> bool:
+    """Whether a closed receptacle of this type may hide one of ``classes``: the catalog lets it hold one
+    and, with ``usual``, :data:`~eif_agent.models.commonsense.STORAGE` says such things are kept there."""
+    cat = default_catalog()
+    if receptacle_type not in cat:
+        return False
+    spec = cat.get(receptacle_type)
+    if not spec.openable or not spec.receptacle:
+        return False
+    held = set(classes) & set(spec.receives)
+    return bool(held & STORAGE.get(spec.name, frozenset()) if usual else held)
+
+
+def unopened_keepers(classes: Sequence[str], view: MapView) -> list[KnownObjectView]:
+    """Seen receptacles, never opened and still usable, where one of ``classes`` is usually kept.
+
+    Why the planner asks: "explored" means no floor is left unseen, not
+    that every cabinet was looked into. A bowl kept in a cabinet the search
+    had not opened yet was replaced by a pot at once, as soon as the last
+    frontier was visited (long_large_40:1). While such a place is left the
+    class is not known absent; the controller's search opens it next.
+    """
+    return [o for o in view.known_objects
+            if o.handle not in view.opened and o.handle not in view.searched and o.handle not in view.unusable
+            and may_keep(o.object_type, classes)]
 
 
 def _a(name: str) -> str:

@@ -61,9 +61,8 @@ from eif_agent.models.base import (
     handle_class,
     is_handle,
 )
-from eif_agent.models.commonsense import STORAGE
 from eif_agent.models.embeddings import class_vectors, default_embedder, mean_token
-from eif_agent.models.grounding import type_of
+from eif_agent.models.grounding import may_keep, type_of
 
 #: Relevance (cosine) traded for one metre of extra walking when choosing a frontier.
 DISTANCE_WEIGHT = 0.03
@@ -413,24 +412,18 @@ class OfflineController:
                   usual: bool = True) -> KnownObjectView | None:
         """The nearest seen, never-opened receptacle that usually keeps ``target`` (see module docstring).
 
-        ``usual=False`` drops the :data:`STORAGE` prior and keeps only the
+        ``usual=False`` drops the :data:`~eif_agent.models.commonsense.STORAGE` prior and keeps only the
         catalog's ``receives``: the last places to look before giving up (a
         cup left in the microwave).
         """
-        cat = default_catalog()
-        wanted = {c for c in (target, *alternatives) if c}
+        wanted = [c for c in (target, *alternatives) if c]
         best = []
         for o in view.known_objects:
-            spec = cat.get(o.object_type) if o.object_type in cat else None
-            if spec is None or not spec.openable or not spec.receptacle:
-                continue
-            if o.handle in view.searched or o.handle in view.opened:
+            if o.handle in view.searched or o.handle in view.opened or not may_keep(o.object_type, wanted, usual):
                 continue
             if self._given_up(("navigate", o.handle), ("open", o.handle)):
                 continue  # no pose reaches it, or it will not open: look elsewhere
-            usually = STORAGE.get(spec.name, frozenset()) if usual else spec.receives
-            if wanted & set(spec.receives) & usually:
-                best.append(o)
+            best.append(o)
         return min(best, key=lambda o: (o.distance_m, o.handle)) if best else None
 
     def query_vectors(self, classes: Sequence[str]) -> np.ndarray:

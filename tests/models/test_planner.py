@@ -115,6 +115,23 @@ def test_substitutes_a_seen_object_when_the_named_one_is_absent(planner: Offline
     assert steps[3].action == "put" and steps[3].target == "Mug_1"
 
 
+def test_no_substitute_while_a_usual_keeper_is_unopened(planner: OfflinePlanner) -> None:
+    """Explored is not searched: a cup may still be in the cabinet nobody opened."""
+    cabinet = obj("Cabinet_1", 3.0)
+    mv = view(obj("Mug_1", 2.0), obj("DiningTable_1"), cabinet, exhausted=True)
+    step = planner.next_step("Bring a cup to the dining table", [], mv)
+    assert (step.target, step.substitution) == ("Cup", None)
+    # the controller's search opens that cabinet next
+    act = OfflineController(use_embeddings=False).act(step, [], mv)
+    assert (act.kind, act.target) == ("navigate", "Cabinet_1") and "often keeps" in act.reason
+    for looked in ({"searched": ["Cabinet_1"]}, {"unusable": ["Cabinet_1"]}):  # looked into, or given up
+        step = planner.next_step("Bring a cup to the dining table", [], mv.model_copy(update=looked))
+        assert step.target == "Mug_1" and step.substitution is not None
+    # a drawer keeps no cups: it does not hold the substitution back
+    drawer = view(obj("Mug_1", 2.0), obj("DiningTable_1"), obj("Drawer_1", 1.0), exhausted=True)
+    assert planner.next_step("Bring a cup to the dining table", [], drawer).target == "Mug_1"
+
+
 def test_receptacle_substitute_must_accept_the_object(planner: OfflinePlanner) -> None:
     # no coffee table: a side table serves; a Toaster (seen, similar words? no) never would
     mv = view(obj("Book_1", 1.0), obj("Toaster_1", 1.0), obj("SideTable_1", 5.0), frontier=False)
