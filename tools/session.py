@@ -61,6 +61,7 @@ from eif_agent.mapping.navigation import (
 from eif_agent.mapping.objects import OPENABLE_RECEPTACLES, KnownObject
 from eif_agent.mapping.poses import (
     MIN_POSE_DISTANCE_M,
+    Footprint,
     InteractionPlan,
     InteractionPose,
     Support,
@@ -114,9 +115,13 @@ LOOK_INSIDE_STEP_LIMIT = 40
 #: Metres above an opened box's floor that count as its floor, where a flat thing (a key chain, a
 #: CD) lies below the rim: see :meth:`AgentSession._floor_look`.
 BOX_FLOOR_BAND_M = 0.05
-#: A walk to see more of an opened box's floor must show at least this much more of it (fraction
-#: of its sample points) than the pose the agent stands at.
+#: A walk to see more of an opened box's floor must show at least this much more of the quarter
+#: least seen (fraction of its sample points) than every pose the look was made from.
 BOX_FLOOR_GAIN = 0.25
+#: A quarter of an opened box's floor counts as seen once one of the look's poses shows this much of it.
+BOX_FLOOR_SEEN = 0.75
+#: Walks at most made to see the rest of an opened box's floor, after the usual look.
+BOX_FLOOR_LOOKS = 2
 #: Metres from a box's footprint a pose may be to look down into it: closer than the usual 0.3 m,
 #: since a box on a dresser shows its floor only from beside it.
 BOX_FLOOR_MIN_DISTANCE_M = 0.15
@@ -301,6 +306,13 @@ def box_distance(footprint: tuple[float, float, float, float], x: float, z: floa
     dx = max(x0 - x, 0.0, x - x1)
     dz = max(z0 - z, 0.0, z - z1)
     return math.hypot(dx, dz)
+
+
+def footprint_quarters(footprint: Footprint) -> list[Footprint]:
+    """The four quarters of an (x0, z0, x1, z1) box, split at its centre."""
+    x0, z0, x1, z1 = footprint
+    xm, zm = (x0 + x1) / 2.0, (z0 + z1) / 2.0
+    return [(x0, z0, xm, zm), (xm, z0, x1, zm), (x0, zm, xm, z1), (xm, zm, x1, z1)]
 
 
 def opening_towards(rec: KnownObject, pose: Pose) -> float:
@@ -1165,38 +1177,55 @@ class AgentSession:
         (whose absence means "top" to :func:`infer_support`).
         """
         self.sweep()
-        if not self.seen_inside(rec.object_id):
-            self._walk_to_look_in(rec, "top")
-        floor = self._floor_look(rec)
-        if floor is not None:
-            self._walk_to_look_in(rec, "top", plan=floor)
+        looked = [self.pose]
+        if not self.seen_inside(rec.object_id) and self._walk_to_look_in(rec, "top"):
+            looked.append(self.pose)
+        for _ in range(BOX_FLOOR_LOOKS):
+            floor = self._floor_look(rec, looked)
+            if floor is None or not self._walk_to_look_in(rec, "top", plan=floor):
+                break
+            looked.append(self.pose)
         return self.inside(rec.object_id)
 
-    def _floor_look(self, rec: KnownObject) -> InteractionPlan | None:
-        """A pose that shows an opened box's floor better (by :data:`BOX_FLOOR_GAIN`) than here, or None.
+    def _floor_look(self, rec: KnownObject, looked: Sequence[Pose]) -> InteractionPlan | None:
+        """A pose that shows the least-seen quarter of an opened box's floor better (by
+        :data:`BOX_FLOOR_GAIN`) than every pose in ``looked`` did, or None once each quarter was
+        seen (:data:`BOX_FLOOR_SEEN`).
 
         Why: something seen inside is no proof that the inside was seen. A
         pen at the far side of a box on a dresser showed from a metre away,
         while the key chain on the box floor hid behind the near rim
         (val_long_large_s7:5); boxes are deep, and from the usual distance
-        only their far wall shows. The floor band (:data:`BOX_FLOOR_BAND_M`)
-        is judged with the open-topped sight rule, from here and from every
-        pose down to :data:`BOX_FLOOR_MIN_DISTANCE_M` from the box.
+        only their far wall shows. Why quarters: from beside the box most of
+        the floor shows, all but the strip behind the near rim, and a CD lay
+        in that strip (val_long_large_s17:29); a fraction of the whole floor
+        called that look good. The floor band (:data:`BOX_FLOOR_BAND_M`) is
+        judged with the open-topped sight rule, from the poses looked from and
+        from every pose down to :data:`BOX_FLOOR_MIN_DISTANCE_M` from the box.
         """
         intr = self.obs.intrinsics
         y0 = rec.y_range[0]
         band = (y0, min(y0 + BOX_FLOOR_BAND_M, rec.y_range[1]))
         ng = self.navgrid("optimistic")
-        here_xz = (self.pose.x, self.pose.z)
         kw: dict[str, Any] = dict(reach=self.reach, camera_height=intr.camera_height, hfov=intr.hfov_deg,
                                   obstacle_height=self.map.height, support=Support(rec.footprint, rec.y_range, "top"))
-        here = interaction_pose(rec.footprint, band, ng, self.map.occupancy, self.map.grid, start_xz=here_xz,
-                                only=here_xz, min_visible=0.0, min_distance=0.0, **kw)
-        seen = here.visible_fraction if here is not None else 0.0
-        if seen >= 1.0 - BOX_FLOOR_GAIN:
-            return None
-        return plan_interaction(rec.footprint, band, ng, self.map.occupancy, self.map.grid, self.pose,
-                                min_visible=seen + BOX_FLOOR_GAIN, min_distance=BOX_FLOOR_MIN_DISTANCE_M, **kw)
+
+        def seen_from(quarter: Footprint, p: Pose) -> float:
+            at = (p.x, p.z)
+            pose = interaction_pose(quarter, band, ng, self.map.occupancy, self.map.grid, start_xz=at, only=at,
+                                    min_visible=0.0, min_distance=0.0, **kw)
+            return pose.visible_fraction if pose is not None else 0.0
+
+        quarters = footprint_quarters(rec.footprint)
+        cover = [max(seen_from(q, p) for p in looked) for q in quarters]
+        for i in sorted(range(len(quarters)), key=lambda i: (cover[i], i)):
+            if cover[i] >= BOX_FLOOR_SEEN:
+                return None
+            plan = plan_interaction(quarters[i], band, ng, self.map.occupancy, self.map.grid, self.pose,
+                                    min_visible=cover[i] + BOX_FLOOR_GAIN, min_distance=BOX_FLOOR_MIN_DISTANCE_M, **kw)
+            if plan is not None:
+                return plan  # the least-seen quarter some pose shows better (a corner behind the rim may show from none)
+        return None
 
     def _walk_to_look_in(self, rec: KnownObject, opening: float | str, plan: InteractionPlan | None = None) -> bool:
         """Walk (within :data:`LOOK_INSIDE_STEP_LIMIT`) to a pose that sees into ``rec`` through

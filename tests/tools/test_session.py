@@ -422,12 +422,51 @@ def test_an_opened_box_is_looked_into_from_above_and_no_face_is_guessed(monkeypa
     box = _known("Box|1", (1.0, 1.0, 1.4, 1.4), (0.75, 1.03))
     supports = _record_look_in_pose_searches(monkeypatch, s)
     s.look_inside(box)
-    # the look over the rim, then the look for more of its floor (_floor_look): both open-topped
-    assert [sup.opening for sup in supports] == ["top", "top"] and "Box|1" not in s.openings
+    # the look over the rim, then a look for each quarter of its floor (_floor_look): all open-topped
+    assert [sup.opening for sup in supports] == ["top"] * 5 and "Box|1" not in s.openings
     s._confirm_opening(box, Pose(0.0, 1.2, 90.0, 30.0))  # contents seen from the west: still no face
     assert "Box|1" not in s.openings
     cd = _known("CD|1", (1.15, 1.15, 1.25, 1.25), (0.77, 0.78), receptacle="Box|1")
     assert infer_support(cd, [box, cd], s.openings)[1].opening == "top"
+
+
+def test_the_floor_look_goes_for_the_least_seen_quarter_that_some_pose_shows(monkeypatch: pytest.MonkeyPatch) -> None:
+    """val_long_large_s17:29: from beside a box most of its floor showed, all but the strip behind the
+    near rim where the CD lay. Each quarter is judged from every pose looked from; the walk goes to
+    show the least-seen one that some pose shows better, and none is made once all are seen."""
+    from types import SimpleNamespace
+
+    import eif_agent.tools.session as session_module
+    from eif_agent.tools.session import BOX_FLOOR_GAIN, footprint_quarters
+
+    s, _ = make_session()
+    box = _known("Box|1", (1.0, 1.0, 1.4, 1.4), (0.75, 1.03))
+    quarters = footprint_quarters(box.footprint)
+    assert quarters[0] == (1.0, 1.0, 1.2, 1.2) and quarters[3] == (1.2, 1.2, 1.4, 1.4)
+    here, beside = Pose(0.5, 1.0, 90.0, 60.0), Pose(1.25, 0.75, 0.0, 60.0)
+    seen = {(here.x, here.z): [0.9, 0.0, 0.8, 0.1], (beside.x, beside.z): [0.9, 0.9, 0.9, 0.3]}
+
+    def fraction(fp, band, *args, only, **kwargs):  # type: ignore[no-untyped-def]
+        assert band == (0.75, 0.80)  # the floor band
+        return SimpleNamespace(visible_fraction=seen[only][quarters.index(fp)])
+
+    asked = []
+
+    def plan(fp, band, *args, min_visible, **kwargs):  # type: ignore[no-untyped-def]
+        asked.append((quarters.index(fp), round(min_visible, 2)))
+        return SimpleNamespace(pose=Pose(1.25, 1.75, 180.0, 60.0)) if fp == quarters[3] else None
+
+    monkeypatch.setattr(session_module, "interaction_pose", fraction)
+    monkeypatch.setattr(session_module, "plan_interaction", plan)
+    # from here: quarter 1 is least seen but no pose shows it; quarter 3 next, and one does
+    assert s._floor_look(box, [here]) is not None
+    assert asked == [(1, BOX_FLOOR_GAIN), (3, round(0.1 + BOX_FLOOR_GAIN, 2))]
+    asked.clear()
+    # from here and beside: each quarter's best look counts; quarter 3 is still under the bar
+    assert s._floor_look(box, [here, beside]) is not None and asked == [(3, round(0.3 + BOX_FLOOR_GAIN, 2))]
+    seen[(beside.x, beside.z)] = [0.9, 0.9, 0.9, 0.8]
+    asked.clear()
+    assert s._floor_look(box, [here, beside]) is None and asked == []  # every quarter seen: no walk
 
 
 def test_an_object_the_map_says_is_hidden_gets_a_pose_that_only_frames_it(monkeypatch: pytest.MonkeyPatch) -> None:
