@@ -300,7 +300,7 @@ def footprint_distance(obj: KnownObject, x: float, z: float) -> float:
     return box_distance(obj.footprint, x, z)
 
 
-def box_distance(footprint: tuple[float, float, float, float], x: float, z: float) -> float:
+def box_distance(footprint: Footprint, x: float, z: float) -> float:
     """Horizontal distance from (x, z) to the nearest point of an (x0, z0, x1, z1) box."""
     x0, z0, x1, z1 = footprint
     dx = max(x0 - x, 0.0, x - x1)
