@@ -42,6 +42,9 @@ OPENABLE_RECEPTACLES = frozenset(
     spec.name for spec in default_catalog() if spec.openable and spec.contain == "in"
 )
 
+#: Openable receptacles that are carried about (a Box): they can stand inside another one.
+CARRIED_OPENABLES = frozenset(name for name in OPENABLE_RECEPTACLES if default_catalog().get(name).pickupable)
+
 #: An object seen with points this far (m) outside its remembered footprint has moved: start over.
 MOVE_MARGIN_M = 0.3
 
@@ -287,19 +290,28 @@ class ObjectMemory:
         return (track.lo[0], track.lo[2], track.hi[0], track.hi[2])
 
     def _container(self, track: _Track) -> str | None:
-        """The opened receptacle whose seen box contains this object's position and height, if any."""
-        if track.object_type in OPENABLE_RECEPTACLES or track.n == 0:
+        """The innermost opened receptacle whose seen box contains this object's position and height, if any.
+
+        A fixed openable receptacle is never inside another (a drawer's box
+        overlaps the cabinet it is built into), but a carried one is: a box
+        seen in an opened cabinet is in it, and closing the cabinet hides it
+        (val_long_large_s17:7). Innermost: a book in that box is in the box.
+        """
+        if track.n == 0 or (track.object_type in OPENABLE_RECEPTACLES and track.object_type not in CARRIED_OPENABLES):
             return None
         x, z = track.center
         m = INSIDE_MARGIN_M
+        best: tuple[float, str] | None = None
         for rid in sorted(self._opened):
             rec = self._tracks.get(rid)
-            if rec is None or rec.object_type not in OPENABLE_RECEPTACLES or rec.n == 0:
+            if rec is None or rid == track.object_id or rec.object_type not in OPENABLE_RECEPTACLES or rec.n == 0:
                 continue
             if (rec.lo[0] - m <= x <= rec.hi[0] + m and rec.lo[2] - m <= z <= rec.hi[2] + m
                     and track.lo[1] >= rec.lo[1] - m and track.hi[1] <= rec.hi[1] + m):
-                return rid
-        return None
+                area = (rec.hi[0] - rec.lo[0]) * (rec.hi[2] - rec.lo[2])
+                if best is None or area < best[0]:
+                    best = (area, rid)
+        return None if best is None else best[1]
 
     def _snapshot(self, t: _Track) -> KnownObject:
         rid = self._container(t)

@@ -593,14 +593,17 @@ class OfflineController:
         for), then every pose for the box lay among them: the key chain on the
         box floor never showed (val_long_large_s7:5), nor the cloth in a box on
         a dresser whose three drawers were open (long_large_40:30). A failed
-        close is not re-faced, and each one is tried once.
+        close is not re-faced, and each one is tried once. The receptacle the
+        box was seen inside is never one of them: closing the cabinet a box
+        stands in hides the box (val_long_large_s17:7 closed it and could not
+        face the box again).
         """
         cat = default_catalog()
         if box.object_type not in cat or not cat.get(box.object_type).opens_on_top:
             return None
         near = [o for o in view.known_objects
                 if self._open.get(o.handle) is True and o.handle in view.opened and _closable(o)
-                and (o.x - box.x) ** 2 + (o.z - box.z) ** 2 <= BESIDE_BOX_M ** 2
+                and o.handle != box.receptacle and (o.x - box.x) ** 2 + (o.z - box.z) ** 2 <= BESIDE_BOX_M ** 2
                 and ("close", o.handle) not in self._failed and view.reachable(o.handle, self.reach_m)
                 and not any(w.receptacle == o.handle for c in wanted for w in view.of_type(c))]
         return min(near, key=lambda o: (o.distance_m, o.handle)) if near else None

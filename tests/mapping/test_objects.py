@@ -179,6 +179,27 @@ def test_objects_seen_in_an_opened_fridge() -> None:
     assert not any(k.inside_opened_receptacle for k in others)
 
 
+def test_a_box_seen_in_an_opened_cabinet_is_inside_it_and_its_book_inside_the_box() -> None:
+    """val_long_large_s17:7: a book in a box in a cabinet. A drawer built into the cabinet is in nothing."""
+    m = SemanticMap.for_start(HouseEnv(64, 64).reset(generate_house(5)).pose, MapConfig(features=False))
+    def seen(oid: str, lo: tuple[float, float, float], hi: tuple[float, float, float]) -> None:
+        m.objects.observe_points(3, [oid], np.zeros(2, np.int64), np.array([lo[0], hi[0]]),
+                                 np.array([lo[1], hi[1]]), np.array([lo[2], hi[2]]))
+    cabinet, box, book = "Cabinet|+01.00|+00.40|+01.00", "Box|+01.00|+00.20|+01.00", "Book|+01.00|+00.10|+01.00"
+    drawer = "Drawer|+01.00|+00.60|+01.00"
+    seen(cabinet, (0.6, 0.0, 0.7), (1.4, 0.9, 1.3))
+    seen(drawer, (0.7, 0.5, 0.8), (1.3, 0.7, 1.2))
+    seen(box, (0.8, 0.05, 0.85), (1.2, 0.35, 1.15))
+    seen(book, (0.9, 0.06, 0.9), (1.1, 0.12, 1.1))
+    m.note_opened(cabinet)
+    assert m.objects.get(box).receptacle_id == cabinet  # type: ignore[union-attr]
+    assert m.objects.get(book).receptacle_id == cabinet  # type: ignore[union-attr]
+    assert m.objects.get(drawer).receptacle_id is None  # type: ignore[union-attr]
+    m.note_opened(box)
+    assert m.objects.get(book).receptacle_id == box  # type: ignore[union-attr]  # the innermost
+    assert m.objects.get(box).receptacle_id == cabinet  # type: ignore[union-attr]
+
+
 def test_forget_lowers_the_height_under_the_object_to_its_bottom() -> None:
     """A picked-up object's top must not stay in the running-max height map as a ghost."""
     env = HouseEnv(128, 128)

@@ -196,6 +196,20 @@ def test_own_open_drawers_beside_a_box_are_closed_before_it_is_opened(controller
     assert acts[3:] == [("close", "Drawer_1"), ("close", "Drawer_2"), ("open", "Box_1")]
 
 
+def test_the_cabinet_a_box_stands_in_is_not_closed_before_the_box_is_opened(controller: OfflineController) -> None:
+    """val_long_large_s17:7: the box (and the book in it) was seen inside the cabinet just opened."""
+    s = step("navigate", "Book")
+    cabinet = KnownObjectView(handle="Cabinet_1", object_type="Cabinet", x=0.0, z=0.0, distance_m=0.6, is_open=False)
+    mv = MapView(known_objects=[cabinet], step=1, last_action_success=True)
+    assert (controller.act(s, [], mv).kind, controller._last) == ("open", ("open", "Cabinet_1"))
+    box = KnownObjectView(handle="Box_1", object_type="Box", x=0.1, z=0.0, distance_m=0.7, is_open=False,
+                          inside_opened_receptacle=True, receptacle="Cabinet_1")
+    mv = mv.model_copy(update={"known_objects": [cabinet.model_copy(update={"is_open": True}), box],
+                               "opened": ["Cabinet_1"], "searched": ["Cabinet_1"], "in_the_way": []})
+    act = controller.act(s, [], mv)
+    assert (act.kind, act.target) == ("open", "Box_1")
+
+
 def test_skips_what_is_already_done(controller: OfflineController) -> None:
     s = step("cool", "Apple_1", "Fridge_1")
     mv = MapView(known_objects=[obj("Fridge_1", 0.7), obj("Apple_1", 0.7)], opened=["Fridge_1"], held=None)
