@@ -118,6 +118,10 @@ BOX_FLOOR_BAND_M = 0.05
 #: A walk to see more of an opened box's floor must show at least this much more of the quarter
 #: least seen (fraction of its sample points) than every pose the look was made from.
 BOX_FLOOR_GAIN = 0.25
+#: ... or, when no quarter can be shown that much better, at least this much more: a box on a
+#: dresser top whose floor no look has shown at all is seen from beside the dresser at a slant
+#: that shows little of any quarter (val_long_large_s9:31, the book in the box).
+BOX_FLOOR_MIN_GAIN = 0.05
 #: A quarter of an opened box's floor counts as seen once one of the look's poses shows this much of it.
 BOX_FLOOR_SEEN = 0.75
 #: Walks at most made to see the rest of an opened box's floor, after the usual look.
@@ -1218,13 +1222,13 @@ class AgentSession:
 
         quarters = footprint_quarters(rec.footprint)
         cover = [max(seen_from(q, p) for p in looked) for q in quarters]
-        for i in sorted(range(len(quarters)), key=lambda i: (cover[i], i)):
-            if cover[i] >= BOX_FLOOR_SEEN:
-                return None
-            plan = plan_interaction(quarters[i], band, ng, self.map.occupancy, self.map.grid, self.pose,
-                                    min_visible=cover[i] + BOX_FLOOR_GAIN, min_distance=BOX_FLOOR_MIN_DISTANCE_M, **kw)
-            if plan is not None:
-                return plan  # the least-seen quarter some pose shows better (a corner behind the rim may show from none)
+        unseen = [i for i in sorted(range(len(quarters)), key=lambda i: (cover[i], i)) if cover[i] < BOX_FLOOR_SEEN]
+        for gain in (BOX_FLOOR_GAIN, BOX_FLOOR_MIN_GAIN):
+            for i in unseen:
+                plan = plan_interaction(quarters[i], band, ng, self.map.occupancy, self.map.grid, self.pose,
+                                        min_visible=cover[i] + gain, min_distance=BOX_FLOOR_MIN_DISTANCE_M, **kw)
+                if plan is not None:
+                    return plan  # the least-seen quarter some pose shows better (a corner behind the rim may show from none)
         return None
 
     def _walk_to_look_in(self, rec: KnownObject, opening: float | str, plan: InteractionPlan | None = None) -> bool:
