@@ -469,6 +469,32 @@ def test_the_floor_look_goes_for_the_least_seen_quarter_that_some_pose_shows(mon
     assert s._floor_look(box, [here, beside]) is None and asked == []  # every quarter seen: no walk
 
 
+def test_the_floor_look_settles_for_a_small_gain_when_no_pose_shows_much(monkeypatch: pytest.MonkeyPatch) -> None:
+    """val_long_large_s9:31: a box on a dresser top whose floor no pose showed; from beside the
+    dresser each quarter shows a little (0.07–0.15), never 0.25 more, and the book lay there."""
+    from types import SimpleNamespace
+
+    import eif_agent.tools.session as session_module
+    from eif_agent.tools.session import BOX_FLOOR_GAIN, BOX_FLOOR_MIN_GAIN, footprint_quarters
+
+    s, _ = make_session()
+    box = _known("Box|1", (1.0, 1.0, 1.4, 1.4), (0.96, 1.24))
+    quarters = footprint_quarters(box.footprint)
+    shows = [0.0, 0.15, 0.07, 0.07]  # the best some pose shows of each quarter
+    monkeypatch.setattr(session_module, "interaction_pose",
+                        lambda *args, **kwargs: SimpleNamespace(visible_fraction=0.0))
+    asked = []
+
+    def plan(fp, band, *args, min_visible, **kwargs):  # type: ignore[no-untyped-def]
+        asked.append((quarters.index(fp), round(min_visible, 2)))
+        ok = shows[quarters.index(fp)] >= min_visible
+        return SimpleNamespace(pose=Pose(0.5, 1.25, 90.0, 60.0)) if ok else None
+
+    monkeypatch.setattr(session_module, "plan_interaction", plan)
+    assert s._floor_look(box, [Pose(1.25, 0.25, 0.0, 30.0)]) is not None
+    assert asked == [(i, BOX_FLOOR_GAIN) for i in range(4)] + [(0, BOX_FLOOR_MIN_GAIN), (1, BOX_FLOOR_MIN_GAIN)]
+
+
 def test_an_object_the_map_says_is_hidden_gets_a_pose_that_only_frames_it(monkeypatch: pytest.MonkeyPatch) -> None:
     """short_dev 85: a pepper shaker behind a toaster had no pose in either sight-line tier, and the
     agent gave up on it with 840 actions left; the last tier asks only that it be in the frame."""
