@@ -312,6 +312,15 @@ def box_distance(footprint: Footprint, x: float, z: float) -> float:
     return math.hypot(dx, dz)
 
 
+@dataclass(frozen=True)
+class FrontierArrival:
+    """A walk to a frontier that arrived and looked round: which frontier, where it was, where the walk ended."""
+
+    frontier_id: int
+    centroid_xz: tuple[float, float]
+    point_xz: tuple[float, float]
+
+
 def footprint_quarters(footprint: Footprint) -> list[Footprint]:
     """The four quarters of an (x0, z0, x1, z1) box, split at its centre."""
     x0, z0, x1, z1 = footprint
@@ -501,6 +510,7 @@ class AgentSession:
     faces_tried: dict[str, set[float]] = field(default_factory=dict)  # guessed faces that hid the contents
     frontier_attempts: dict[int, int] = field(default_factory=dict)
     frontier_walks: list[tuple[float, float]] = field(default_factory=list)  # centroids walked to, in order
+    frontier_arrivals: list[FrontierArrival] = field(default_factory=list)  # walks that arrived and looked round
     blind_spots: dict[str, list[Point]] = field(default_factory=dict)  # objectId -> poses it did not show from
     sighted_from: dict[str, Pose] = field(default_factory=dict)  # objectId -> last pose in reach that showed it
     open_now: set[str] = field(default_factory=set)  # objectIds this agent opened and has not closed
@@ -745,8 +755,10 @@ class AgentSession:
         Ids are the tracker's (stable across steps); ``label`` is the letter
         by distance; ``distance_m`` is the A* path length on the map. Left out:
         frontiers no path reaches, the one the agent stands on (looking did
-        not clear it) and those walked to twice already (by id or by place,
-        :data:`SAME_FRONTIER_M`). When none passes the
+        not clear it), those walked to twice already (by id or by place,
+        :data:`SAME_FRONTIER_M`) and those that still border the point where
+        a walk to them arrived and looked round (the same look from the same
+        place would clear nothing more: :meth:`frontier_arrived_at`). When none passes the
         paper's size threshold, smaller ones are tried (:data:`FALLBACK_FRACTIONS`).
         When no floor frontier is left at all, the surface frontiers are the
         list (``kind="surface"``, :func:`extract_surface_frontiers`): spots
@@ -758,7 +770,7 @@ class AgentSession:
         # tool walks), the answer must be the same list with the same ids: tracking
         # again would hand the fallback frontiers fresh ids on every call. Every walk is counted
         # by count_frontier_walk, so the number of walks stands for the attempt counts too.
-        key = (m.visits, self.pose, len(self.frontier_walks))
+        key = (m.visits, self.pose, len(self.frontier_walks), len(self.frontier_arrivals))
         cached = getattr(self, "_frontier_cache", None)
         if cached is not None and cached[0] == key:
             return list(cached[1])
@@ -779,7 +791,10 @@ class AgentSession:
             for f in tracked:
                 if self.frontier_walks_to(f) >= MAX_FRONTIER_ATTEMPTS:
                     continue
-                steps = cheapest_cost(navgrid, cost, frontier_goal_points(m.grid, navgrid, f, self.navigator.tight_penalty))
+                goals = frontier_goal_points(m.grid, navgrid, f, self.navigator.tight_penalty)
+                if self.frontier_arrived_at(f, goals):
+                    continue
+                steps = cheapest_cost(navgrid, cost, goals)
                 if steps is None or steps < 1:
                     continue
                 out.append(replace(f, distance_m=steps * STEP))
@@ -804,6 +819,30 @@ class AgentSession:
         near = sum(1 for wx, wz in self.frontier_walks if (wx - x) ** 2 + (wz - z) ** 2 <= SAME_FRONTIER_M ** 2)
         return max(self.frontier_attempts.get(f.id, 0), near)
 
+    def frontier_arrived_at(self, f: Frontier, goals: np.ndarray) -> bool:
+        """Whether a walk to this frontier (its id, or one centred within the tracker's match radius)
+        arrived and looked round at a point that is still one of its ``goals``.
+
+        Why: a frontier that still runs past the point its walk ended at, after
+        the look round there, borders floor those eyes cannot see from there
+        (under a bed, past a low wall); a second walk stands in the same place
+        and looks the same way. Two such walks, to two frontiers 6 m apart,
+        cost 164 actions of val_long_large_s11:3, which ran out of actions
+        before it opened the box the alarm clock was in. A failed walk still
+        gets its second try (:data:`MAX_FRONTIER_ATTEMPTS`), and a frontier
+        that receded past the point is walked to again.
+        """
+        if not len(goals):
+            return False
+        x, z = f.centroid_xz
+        radius = self.tracker.match_radius_m
+        for a in self.frontier_arrivals:
+            if a.frontier_id != f.id and (a.centroid_xz[0] - x) ** 2 + (a.centroid_xz[1] - z) ** 2 > radius ** 2:
+                continue
+            if float(np.min(np.hypot(goals[:, 0] - a.point_xz[0], goals[:, 1] - a.point_xz[1]))) < STEP / 2:
+                return True
+        return False
+
     def navigate_to_frontier(self, frontier_id: int, look_around: bool = True) -> NavResult:
         """Walk to a frontier (by its stable id) with re-planning, then look around there."""
         frontiers = {f.id: f for f in self.frontiers()}
@@ -816,6 +855,9 @@ class AgentSession:
         self.count_frontier_walk(f)
         goals = frontier_goal_points(self.map.grid, self.navgrid(), f, self.navigator.tight_penalty)
         res, ok, why = self._walk_and_look(goals, look_around, f"frontier {f.id}", detour=True)
+        if ok and look_around:
+            self.frontier_arrivals.append(FrontierArrival(
+                f.id, (float(f.centroid_xz[0]), float(f.centroid_xz[1])), (self.pose.x, self.pose.z)))
         if not ok:
             seen = f"; on the way you saw {', '.join(res.new_objects)}" if res.new_objects else ""
             raise SessionError(

@@ -132,6 +132,33 @@ def test_a_frontier_walked_to_twice_is_dropped_even_under_a_fresh_id() -> None:
     assert s.frontier_walks_to(f) == 2 and f.id not in [g.id for g in s.frontiers()]
 
 
+def test_a_frontier_that_still_runs_past_where_its_walk_arrived_is_dropped() -> None:
+    """val_long_large_s11:3: two frontiers each walked to twice, both walks ending at the same point
+    and looking the same way; the second walk to each showed nothing new."""
+    from eif_agent.mapping.explore import frontier_goal_points
+    from eif_agent.tools.session import FrontierArrival
+
+    s, _ = make_session(0)
+    s.look_around()
+    f = s.frontiers()[0]
+    goals = frontier_goal_points(s.map.grid, s.navgrid(), f, s.navigator.tight_penalty)
+    point = (float(goals[0][0]), float(goals[0][1]))
+    s.frontier_arrivals.append(FrontierArrival(f.id + 1000, (f.centroid_xz[0] + 5.0, f.centroid_xz[1]), point))
+    assert f.id in [g.id for g in s.frontiers()]  # an arrival at another frontier does not count
+    s.frontier_arrivals.append(FrontierArrival(f.id, f.centroid_xz, (point[0] + 20.0, point[1])))
+    assert f.id in [g.id for g in s.frontiers()]  # it receded past the point that walk ended at
+    s.frontier_arrivals.append(FrontierArrival(f.id, f.centroid_xz, point))
+    assert f.id not in [g.id for g in s.frontiers()]
+
+
+def test_an_arrival_at_a_frontier_is_recorded_where_the_walk_ended() -> None:
+    s, _ = make_session(0)
+    s.look_around()
+    f = s.frontiers()[-1]
+    assert s.navigate_to_frontier(f.id).ok
+    assert s.frontier_arrivals[-1].frontier_id == f.id and s.frontier_arrivals[-1].point_xz == (s.pose.x, s.pose.z)
+
+
 def test_a_pose_the_object_did_not_show_from_is_tried_last() -> None:
     s, _ = make_session()
     s.look_around()
