@@ -496,6 +496,8 @@ class _Replayer:
             self._tool(ev)
         elif kind == "release" and isinstance(ev.record.get("cells"), list):  # a close gave its door's cells back
             self.session.map.release(np.asarray(ev.record["cells"], dtype=np.int64))
+        elif kind == "looked_into" and isinstance(ev.record.get("object"), str):  # an "open" of a lidless can
+            self.session.map.note_opened(ev.record["object"])
         elif kind == "targets" and isinstance(ev.record.get("targets"), list):
             self.session.targets = tuple(str(t) for t in ev.record["targets"])
         elif kind == "episode":  # eif eval: which benchmark episode this is

@@ -58,7 +58,7 @@ from eif_agent.mapping.navigation import (
     path_cost_field,
     walk_plan,
 )
-from eif_agent.mapping.objects import OPENABLE_RECEPTACLES, KnownObject
+from eif_agent.mapping.objects import DEEP_OPEN_TOPS, OPENABLE_RECEPTACLES, KnownObject
 from eif_agent.mapping.poses import (
     MIN_POSE_DISTANCE_M,
     Footprint,
@@ -1030,6 +1030,8 @@ class AgentSession:
         if dist > self.reach + 0.25:
             raise SessionError(f"{handle} is {dist:.1f} m away (reach {self.reach:g} m)", kind="not_in_view",
                                hint=f"navigate_to_object({handle!r}) first")
+        if kind == "open" and obj.object_type in DEEP_OPEN_TOPS:
+            return self._look_into(obj, look_inside)
         steps0 = self.steps
         # ALFRED and the paper put with forceAction=True: no receptacle-type whitelist (thor-alfred-spec §1.4)
         extra = {"forceAction": True} if kind == "put" else {}
@@ -1075,6 +1077,29 @@ class AgentSession:
         elif kind in ("toggle_on", "toggle_off"):
             (self.toggled_on.add if kind == "toggle_on" else self.toggled_on.discard)(obj.object_id)
         result.held = self.held_handle
+        result.steps = self.steps - steps0
+        result.new_objects = self.new_objects()
+        return result
+
+    def _look_into(self, obj: KnownObject, look: bool = True) -> InteractResult:
+        """``open`` on a lidless container (:data:`~eif_agent.mapping.objects.DEEP_OPEN_TOPS`): no
+        simulator action, a look in from above (:meth:`_look_in_from_above`).
+
+        Why: a garbage can or a bathtub has nothing to open, yet its floor
+        shows only from close by, over the rim, and things lie there: a soap
+        bar in the bathroom's garbage can never showed to a search that
+        walked past it twice (long_large_40:7). The map then counts it as
+        looked into (``note_opened``: it is in ``MapView.searched``, and what
+        shows within it lies in it), and a replay re-applies that from the
+        trace's ``looked_into`` record.
+        """
+        steps0 = self.steps
+        self.map.note_opened(obj.object_id)
+        self.record({"event": "looked_into", "object": obj.object_id})
+        if look:
+            self._look_in_from_above(obj)
+        result = InteractResult("open", "LookInside", obj.handle, self.held_handle)
+        result.seen_inside = [o.handle for o in self.map.known_objects() if o.receptacle_id == obj.object_id]
         result.steps = self.steps - steps0
         result.new_objects = self.new_objects()
         return result
@@ -1215,7 +1240,8 @@ class AgentSession:
         return self.inside(rec.object_id)
 
     def _look_in_from_above(self, rec: KnownObject) -> list[KnownObject]:
-        """An opened Box has no front to guess: look from here, else from a pose that sees in over its rim.
+        """An opened Box (or a lidless can) has no front to guess: look from here, else from a pose that
+        sees in over its rim.
 
         Why: its flaps open on top, so the pose search for its inside uses the
         open-topped rule (``Support(..., "top")``: the sight line must enter

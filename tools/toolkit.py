@@ -117,7 +117,7 @@ DESCRIPTIONS: dict[str, str] = {
     "open": (
         "Open a seen object (fridge, cabinet, drawer, microwave, box, ...) that is in view and within reach, "
         "and look inside. Use to find objects hidden inside receptacles, or before putting something in. "
-        "Returns the objects seen inside."
+        "A garbage can or a bathtub has no lid: open looks into it from above. Returns the objects seen inside."
     ),
     "close": "Close an opened object that is in view and within reach.",
     "toggle_on": (

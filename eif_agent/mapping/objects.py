@@ -42,6 +42,12 @@ OPENABLE_RECEPTACLES = frozenset(
     spec.name for spec in default_catalog() if spec.openable and spec.contain == "in"
 )
 
+#: Lidless fixed containers whose floor shows only from close by (a garbage can, a bathtub): the
+#: session "opens" one by looking in from above, and what it then sees within lies in it.
+DEEP_OPEN_TOPS = frozenset(spec.name for spec in default_catalog() if spec.deep_open_top)
+#: Receptacles whose insides the agent looks into, by opening them or from above.
+LOOK_IN_RECEPTACLES = OPENABLE_RECEPTACLES | DEEP_OPEN_TOPS
+
 #: Openable receptacles that are carried about (a Box): they can stand inside another one.
 CARRIED_OPENABLES = frozenset(name for name in OPENABLE_RECEPTACLES if default_catalog().get(name).pickupable)
 
@@ -244,7 +250,8 @@ class ObjectMemory:
         self._tracks[object_id] = track
 
     def note_opened(self, object_id: str) -> None:
-        """Record that the agent opened ``object_id`` (call after a successful OpenObject).
+        """Record that the agent opened ``object_id`` (call after a successful OpenObject), or looked
+        into a lidless one from above (:data:`DEEP_OPEN_TOPS`).
 
         Objects seen within its footprint and height range then report
         ``inside_opened_receptacle``. The fact is sticky: closing the fridge
@@ -297,14 +304,14 @@ class ObjectMemory:
         seen in an opened cabinet is in it, and closing the cabinet hides it
         (val_long_large_s17:7). Innermost: a book in that box is in the box.
         """
-        if track.n == 0 or (track.object_type in OPENABLE_RECEPTACLES and track.object_type not in CARRIED_OPENABLES):
+        if track.n == 0 or (track.object_type in LOOK_IN_RECEPTACLES and track.object_type not in CARRIED_OPENABLES):
             return None
         x, z = track.center
         m = INSIDE_MARGIN_M
         best: tuple[float, str] | None = None
         for rid in sorted(self._opened):
             rec = self._tracks.get(rid)
-            if rec is None or rid == track.object_id or rec.object_type not in OPENABLE_RECEPTACLES or rec.n == 0:
+            if rec is None or rid == track.object_id or rec.object_type not in LOOK_IN_RECEPTACLES or rec.n == 0:
                 continue
             if (rec.lo[0] - m <= x <= rec.hi[0] + m and rec.lo[2] - m <= z <= rec.hi[2] + m
                     and track.lo[1] >= rec.lo[1] - m and track.hi[1] <= rec.hi[1] + m):

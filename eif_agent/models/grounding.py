@@ -176,12 +176,15 @@ def ground(
 
 def may_keep(receptacle_type: str, classes: Sequence[str], usual: bool = True) -> bool:
     """Whether a closed receptacle of this type may hide one of ``classes``: the catalog lets it hold one
-    and, with ``usual``, :data:`~eif_agent.models.commonsense.STORAGE` says such things are kept there."""
+    and, with ``usual``, :data:`~eif_agent.models.commonsense.STORAGE` says such things are kept there.
+
+    A lidless deep container (a garbage can: ``ObjectSpec.deep_open_top``) hides its floor too, from
+    all but a look over its rim; no such thing is *kept* there, so it counts only without ``usual``."""
     cat = default_catalog()
     if receptacle_type not in cat:
         return False
     spec = cat.get(receptacle_type)
-    if not spec.openable or not spec.receptacle:
+    if not (spec.openable or spec.deep_open_top) or not spec.receptacle:
         return False
     held = set(classes) & set(spec.receives)
     return bool(held & STORAGE.get(spec.name, frozenset()) if usual else held)

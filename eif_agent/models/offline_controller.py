@@ -28,7 +28,9 @@ stay there". This backend decides the same thing by rule:
   features come from the same encoder, so the space is shared). With no
   frontier left, any seen unopened receptacle that *can* hold it is opened
   (a cup left in the microwave), then a seen closed door (rooms behind a
-  closed door show no frontier), then a bounded re-walk to instances given
+  closed door show no frontier), then a lidless deep container that can
+  hold it is looked into from above (a soap bar in a garbage can: "open" on
+  one is that look, tools/session.py), then a bounded re-walk to instances given
   up on, then the *surface frontiers* (spots to look at a counter or table
   top the map never saw, mapping/surfaces.py). With nothing left to open or
   explore it says ``done`` with the reason.
@@ -409,17 +411,25 @@ class OfflineController:
 
     # ------------------------------------------------------------- search
     def hidden_in(self, target: str, alternatives: Sequence[str], view: MapView,
-                  usual: bool = True) -> KnownObjectView | None:
+                  usual: bool = True, lidless: bool = False) -> KnownObjectView | None:
         """The nearest seen, never-opened receptacle that usually keeps ``target`` (see module docstring).
 
         ``usual=False`` drops the :data:`~eif_agent.models.commonsense.STORAGE` prior and keeps only the
         catalog's ``receives``: the last places to look before giving up (a
-        cup left in the microwave).
+        cup left in the microwave). ``lidless`` lets in the deep containers
+        with no lid (a garbage can: ``ObjectSpec.deep_open_top``), looked into
+        from above. Only the very last look wants them: the look walks to a
+        pose over the rim (some 30 actions), and nothing is *kept* there. As
+        an at-hand look they came before the box the CD was in, and the walk
+        left the drawers beside that box out of reach (long_large_40:7).
         """
         wanted = [c for c in (target, *alternatives) if c]
+        cat = default_catalog()
         best = []
         for o in view.known_objects:
             if o.handle in view.searched or o.handle in view.opened or not may_keep(o.object_type, wanted, usual):
+                continue
+            if not lidless and cat.get(o.object_type).deep_open_top:
                 continue
             if self._given_up(("navigate", o.handle), ("open", o.handle)):
                 continue  # no pose reaches it, or it will not open: look elsewhere
@@ -524,6 +534,10 @@ class OfflineController:
         if doors:  # a closed door hides the rest of the house: no frontier shows behind it
             why = f"{target} is not on the map and nothing is left to explore; {doors[0].handle} may lead on"
             return self._look_in(doors[0], why, view)
+        can = self.hidden_in(target, alternatives, view, usual=False, lidless=True)  # only lidless ones are left
+        if can is not None:
+            why = f"{target} is not on the map and nothing is left to explore or open; a {can.object_type} can hold one"
+            return self._look_in(can, why, view, searching=wanted)
         rewalk = self._rewalk((target, *alternatives), view, exclude)
         if rewalk is not None:
             return rewalk

@@ -279,3 +279,11 @@ def test_build_script_reproduces_committed_file(tmp_path: Path, asset_db_path: P
     assert proc.returncode == 0, proc.stderr
     assert out.read_bytes() == CATALOG_JSON.read_bytes(), "rerun scripts/build_catalog.py"
     assert len(load_catalog(out)) == len(default_catalog())
+
+
+def test_deep_lidless_containers_are_looked_into_from_above() -> None:
+    """A garbage can's or a bathtub's floor hides behind the rim; a sink basin's shows from across a room."""
+    cat = default_catalog()
+    deep = {spec.name for spec in cat if spec.deep_open_top}
+    assert deep == {"GarbageCan", "BathtubBasin"}
+    assert not cat.get("Box").deep_open_top and cat.get("Box").opens_on_top  # a box has flaps: it is opened

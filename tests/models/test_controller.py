@@ -302,6 +302,26 @@ def test_last_resort_looks_in_any_receptacle_that_can_hold_it(controller: Offlin
     assert (act.kind, act.target) == ("open", "Microwave_1") and "can hold" in act.reason
 
 
+def test_a_garbage_can_is_looked_into_only_once_nothing_else_is_left(controller: OfflineController) -> None:
+    """long_large_40:7: the soap bar lay in the bathroom's garbage can; the look in from above is an
+    "open" of the can, after the cabinets that can hold it and never as an at-hand look."""
+    views = [FrontierView(id=0, label="A", centroid_xz=(0, 0), size=60, distance_m=4.0)]
+    can = obj("GarbageCan_1", 0.6)
+    act = controller.act(step("navigate", "SoapBar"), [], MapView(known_objects=[can], frontiers=views, step=5))
+    assert (act.kind, act.frontier_id) == ("explore", 0)  # at hand, yet exploring comes first
+    fresh = OfflineController(embedder=controller.embedder)
+    both = MapView(known_objects=[can, obj("Cabinet_1", 2.0, is_open=False)], step=6)
+    assert (fresh.act(step("navigate", "SoapBar"), [], both).target) == "Cabinet_1"  # nearer, but a can comes last
+    done = both.model_copy(update={"searched": ["Cabinet_1"], "step": 7})
+    act = fresh.act(step("navigate", "SoapBar"), [], done)
+    assert (act.kind, act.target) == ("open", "GarbageCan_1") and "nothing is left to explore or open" in act.reason
+    looked = done.model_copy(update={"searched": ["Cabinet_1", "GarbageCan_1"], "step": 8})
+    assert fresh.act(step("navigate", "SoapBar"), [], looked).kind == "done"
+    # a pot cannot be in a garbage can: nothing to look into
+    assert OfflineController(embedder=controller.embedder).act(
+        step("navigate", "Pot"), [], MapView(known_objects=[can], step=9)).kind == "done"
+
+
 def test_a_receptacle_that_can_hold_it_is_opened_first_when_at_hand(controller: OfflineController) -> None:
     """val_long_large_s3:26: the pot was in the fridge beside the cabinets searched, and it was opened
     only after the whole house was explored, which 1000 steps did not reach."""

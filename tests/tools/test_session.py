@@ -449,8 +449,9 @@ def test_an_opened_box_is_looked_into_from_above_and_no_face_is_guessed(monkeypa
     box = _known("Box|1", (1.0, 1.0, 1.4, 1.4), (0.75, 1.03))
     supports = _record_look_in_pose_searches(monkeypatch, s)
     s.look_inside(box)
-    # the look over the rim, then a look for each quarter of its floor (_floor_look): all open-topped
-    assert [sup.opening for sup in supports] == ["top"] * 5 and "Box|1" not in s.openings
+    # the look over the rim, then a look for each quarter of its floor (_floor_look), at the usual gain
+    # and at the small one: all open-topped
+    assert [sup.opening for sup in supports] == ["top"] * 9 and "Box|1" not in s.openings
     s._confirm_opening(box, Pose(0.0, 1.2, 90.0, 30.0))  # contents seen from the west: still no face
     assert "Box|1" not in s.openings
     cd = _known("CD|1", (1.15, 1.15, 1.25, 1.25), (0.77, 0.78), receptacle="Box|1")
@@ -520,6 +521,27 @@ def test_the_floor_look_settles_for_a_small_gain_when_no_pose_shows_much(monkeyp
     monkeypatch.setattr(session_module, "plan_interaction", plan)
     assert s._floor_look(box, [Pose(1.25, 0.25, 0.0, 30.0)]) is not None
     assert asked == [(i, BOX_FLOOR_GAIN) for i in range(4)] + [(0, BOX_FLOOR_MIN_GAIN), (1, BOX_FLOOR_MIN_GAIN)]
+
+
+def test_open_on_a_garbage_can_looks_in_from_above_with_no_simulator_action() -> None:
+    """House 2's garbage can holds a cloth that the walk to the can does not show: the "open" of a
+    lidless can is a look over its rim, the can counts as looked into, and the cloth lies in it."""
+    records: list[dict] = []
+    s, env = make_session(2, guarded=True, trace=records.append)
+    s.look_around()
+    cloth = next(o for o in env.world.objects.values()
+                 if o.parent_id and env.world.objects[o.parent_id].object_type == "GarbageCan")
+    can = s.known(cloth.parent_id)
+    assert can is not None
+    s.navigate_to_object(can.handle)
+    assert s.known(cloth.object_id) is None
+    result = s.interact("open", can.handle)
+    assert result.action == "LookInside" and result.steps > 0
+    got = s.known(cloth.object_id)
+    assert got is not None and got.receptacle_id == can.object_id and got.handle in result.seen_inside
+    assert can.object_id in s.map.objects.opened and can.object_id not in s.open_now  # nothing to close
+    assert not [r for r in records if r.get("event") == "step" and r["action"] == "OpenObject"]
+    assert [r["object"] for r in records if r.get("event") == "looked_into"] == [can.object_id]
 
 
 def test_an_object_the_map_says_is_hidden_gets_a_pose_that_only_frames_it(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -30,6 +30,9 @@ def as_basin(name: str) -> str:
 #: Openable containers whose lid or flaps are on top (AI2-THOR's cardboard Box and LaundryHamper):
 #: opened, they are open-topped, not open at the side their front faces like a fridge or cabinet.
 TOP_OPENING_TYPES = frozenset({"Box", "LaundryHamper"})
+#: Metres deep a lidless fixed container must be for its floor to hide behind the rim from the usual
+#: look (a garbage can 0.56, a bathtub 0.45); a sink basin (0.15) shows its floor from across a room.
+DEEP_OPEN_TOP_M = 0.3
 
 Kind = Literal["furniture", "small", "structure", "part"]
 Mount = Literal["floor", "wall", "surface", "part"]
@@ -76,6 +79,13 @@ class ObjectSpec:
     def opens_on_top(self) -> bool:
         """Opened, the inside shows from above (a Box's flaps), not through its front."""
         return self.openable and self.name in TOP_OPENING_TYPES
+
+    @property
+    def deep_open_top(self) -> bool:
+        """A fixed container with no lid, deep enough (:data:`DEEP_OPEN_TOP_M`) that its floor shows only
+        from close by, over the rim: a garbage can, a bathtub. "Opening" one is a look in from above."""
+        return (self.receptacle and self.contain == "in" and not self.openable and not self.pickupable
+                and self.size[1] >= DEEP_OPEN_TOP_M)
 
     @property
     def is_movable_receptacle(self) -> bool:
