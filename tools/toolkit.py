@@ -413,6 +413,9 @@ class EIFToolkit(BaseToolkit):
         elif kind == "put":
             spec_in = s.catalog.get(r.obj.object_type).contain == "in" if r.obj.object_type in s.catalog else False
             text = f"Put {held_before} {'in' if spec_in else 'on'} {h}{note}; your hand is empty."
+        elif kind == "open" and res.action == "LookInside":  # a lidless can: nothing was opened
+            inside = ", ".join(res.seen_inside) if res.seen_inside else "nothing"
+            text = f"Looked into {h}{note} from above (it has no lid): {inside}."
         elif kind == "open":
             inside = ", ".join(res.seen_inside) if res.seen_inside else "nothing"
             verb = "Found" if res.already else "Opened"

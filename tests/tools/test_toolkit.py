@@ -281,3 +281,19 @@ def test_tool_calls_are_traced(tmp_path: Any) -> None:
     assert [(r["tool"], r["ok"]) for r in tools] == [("look_around", True), ("pickup", False)]
     assert tools[1]["kind"] == "unknown_object" and "Hint" in tools[1]["text"]
     assert sum(r["event"] == "step" for r in recs) == s.steps
+
+
+def test_open_on_a_garbage_can_looks_in_from_above_and_what_shows_can_be_picked() -> None:
+    """House 2's garbage can holds a cloth; "open" on the lidless can is a look over its rim."""
+    s, env = make_session(2)
+    c = Caller(EIFToolkit(s, strict=True).get_tools())
+    c("look_around")
+    assert c("navigate_to_object", object="the garbage can").status == "success"
+    looked = c("open", object="garbage can")
+    assert looked.status == "success", looked.content
+    assert looked.content.startswith("Looked into GarbageCan_1 from above") and "Cloth_1" in looked.content
+    assert "Opened by you" not in c("describe_map").content  # nothing to close again
+    assert c("navigate_to_object", object="Cloth_1").status == "success"
+    pick = c("pickup", object="Cloth_1")
+    assert pick.status == "success", pick.content
+    assert env.world.objects[env.world.held].object_type == "Cloth"
