@@ -28,12 +28,12 @@ stay there". This backend decides the same thing by rule:
   features come from the same encoder, so the space is shared). With no
   frontier left, any seen unopened receptacle that *can* hold it is opened
   (a cup left in the microwave), then a seen closed door (rooms behind a
-  closed door show no frontier), then a lidless deep container that can
-  hold it is looked into from above (a soap bar in a garbage can: "open" on
-  one is that look, tools/session.py), then a bounded re-walk to instances given
+  closed door show no frontier), then a bounded re-walk to instances given
   up on, then the *surface frontiers* (spots to look at a counter or table
-  top the map never saw, mapping/surfaces.py). With nothing left to open or
-  explore it says ``done`` with the reason.
+  top the map never saw, mapping/surfaces.py), then a lidless deep
+  container that can hold it is looked into from above (a soap bar in a
+  garbage can: "open" on one is that look, tools/session.py). With nothing
+  left to open or explore it says ``done`` with the reason.
 
 Progress through a sub-plan is the only state: the controller advances when
 the caller reports (``MapView.last_action_success``) that the action it
@@ -419,9 +419,12 @@ class OfflineController:
         cup left in the microwave). ``lidless`` lets in the deep containers
         with no lid (a garbage can: ``ObjectSpec.deep_open_top``), looked into
         from above. Only the very last look wants them: the look walks to a
-        pose over the rim (some 30 actions), and nothing is *kept* there. As
-        an at-hand look they came before the box the CD was in, and the walk
-        left the drawers beside that box out of reach (long_large_40:7).
+        pose over the rim (30 to 100 actions), and nothing is *kept* there.
+        As an at-hand look they came before the box the CD was in, and the
+        walk left the drawers beside that box out of reach (long_large_40:7);
+        before the furniture tops, the walk moved the agent away from the top
+        the potato lay on, and the three top looks went elsewhere
+        (short_dev 106, lost, then won back with the cans after the tops).
         """
         wanted = [c for c in (target, *alternatives) if c]
         cat = default_catalog()
@@ -510,7 +513,8 @@ class OfflineController:
                 exclude: Sequence[str] = ()) -> Action:
         """Find an unseen target: open what can hold it at hand, else where it is usually kept, else explore;
         with nothing left, walk again to an instance whose walks were given up (see :meth:`_rewalk`), then
-        look at the furniture tops never seen from close by (surface frontiers)."""
+        look at the furniture tops never seen from close by (surface frontiers), then into the lidless
+        containers that can hold it (:meth:`hidden_in` with ``lidless``)."""
         usual = self.hidden_in(target, alternatives, view)
         box = self.hidden_in(target, alternatives, view, usual=False)
         wanted = [c for c in (target, *alternatives) if c]
@@ -534,16 +538,16 @@ class OfflineController:
         if doors:  # a closed door hides the rest of the house: no frontier shows behind it
             why = f"{target} is not on the map and nothing is left to explore; {doors[0].handle} may lead on"
             return self._look_in(doors[0], why, view)
-        can = self.hidden_in(target, alternatives, view, usual=False, lidless=True)  # only lidless ones are left
-        if can is not None:
-            why = f"{target} is not on the map and nothing is left to explore or open; a {can.object_type} can hold one"
-            return self._look_in(can, why, view, searching=wanted)
         rewalk = self._rewalk((target, *alternatives), view, exclude)
         if rewalk is not None:
             return rewalk
         surface = self._look_at_surface(target, alternatives, frontiers, view)
         if surface is not None:
             return surface
+        can = self.hidden_in(target, alternatives, view, usual=False, lidless=True)  # only lidless ones are left
+        if can is not None:
+            why = f"{target} is not on the map, nothing is left to explore or open; a {can.object_type} can hold one"
+            return self._look_in(can, why, view, searching=wanted)
         return Action(kind="done", reason=f"no {target} on the map, nothing left to open or explore")
 
     def _look_at_surface(self, target: str, alternatives: Sequence[str], frontiers: Sequence[Any],
