@@ -409,6 +409,7 @@ class _Replayer:
         self.last_action: dict[str, Any] | None = None
         self.pending_end: list[ChosenFrontier] = []  # placed at the walk's end, once it ends
         self.gif_box: tuple[int, int, int, int] | None = None
+        self.gif_grid: MapGrid | None = None
         self.gif_scale = 2
         self.plan_text = ""
 
@@ -583,9 +584,13 @@ class _Replayer:
             (s.toggled_on.add if action == "ToggleObjectOn" else s.toggled_on.discard)(oid)
 
     def _gif_frame(self, obs: Observation, action: str) -> np.ndarray:
-        if self.gif_box is None:
-            self.gif_box, self.gif_scale = _house_box(self.session.map.grid, self.replay.house)
         s = self.session
+        if self.gif_box is None or self.gif_grid != s.map.grid:  # the map's grid may have grown
+            first = self.gif_box is None
+            self.gif_box, scale = _house_box(s.map.grid, self.replay.house)
+            if first:
+                self.gif_scale = scale  # then kept: every frame has one size
+            self.gif_grid = s.map.grid
         panel = _map_panel(s.map, self.gif_box, self.gif_scale, [(p.x, p.z) for p in self.replay.poses],
                            s.pose, self.replay.chosen, labels=False)
         caption = f"step {s.steps}  {action}" + (f"  ·  {self.plan_text}" if self.plan_text else "")
@@ -663,15 +668,30 @@ def _font(size: int) -> ImageFont.FreeTypeFont | ImageFont.ImageFont:
 
 
 def _box_of(grid: MapGrid, x0: float, z0: float, x1: float, z1: float, margin: int = 0) -> tuple[int, int, int, int]:
-    """(r0, r1, c0, c1), half-open, of a world rectangle on the grid, clipped to it."""
+    """(r0, r1, c0, c1), half-open, of a world rectangle in the grid's cells; it may run past the
+    grid (:func:`_window` fills what lies outside as unseen)."""
     ra, ca = grid.to_cell(x0, z0)
     rb, cb = grid.to_cell(x1, z1)
-    return (max(int(ra) - margin, 0), min(int(rb) + margin + 1, grid.rows),
-            max(int(ca) - margin, 0), min(int(cb) + margin + 1, grid.cols))
+    return int(ra) - margin, int(rb) + margin + 1, int(ca) - margin, int(cb) + margin + 1
+
+
+def _window(a: np.ndarray, box: tuple[int, int, int, int], fill: object) -> np.ndarray:
+    """``a[r0:r1, c0:c1]`` where the box may run past ``a``'s edges: cells outside are ``fill``."""
+    r0, r1, c0, c1 = box
+    if r0 >= 0 and c0 >= 0 and r1 <= a.shape[0] and c1 <= a.shape[1]:
+        return a[r0:r1, c0:c1]
+    out = np.full((r1 - r0, c1 - c0, *a.shape[2:]), fill, a.dtype)
+    rs, re, cs, ce = max(r0, 0), min(r1, a.shape[0]), max(c0, 0), min(c1, a.shape[1])
+    if rs < re and cs < ce:
+        out[rs - r0:re - r0, cs - c0:ce - c0] = a[rs:re, cs:ce]
+    return out
 
 
 def _house_box(grid: MapGrid, house: House, target_px: int = 360) -> tuple[tuple[int, int, int, int], int]:
-    """The GIF's fixed map window (the house plus a margin) and a scale that makes it ~``target_px`` wide."""
+    """The GIF's fixed map window (the house plus a margin) and a scale that makes it ~``target_px`` wide.
+
+    The window is the house's, not the grid's: a map that grows keeps the
+    same window (a frame from before the growth shows the rest as unseen)."""
     x0, z0, x1, z1 = house.bounds
     m = HOUSE_MARGIN_M
     box = _box_of(grid, x0 - m, z0 - m, x1 + m, z1 + m)
@@ -736,13 +756,12 @@ def _map_panel(
     """
     from eif_agent.mapping.render import render_map
 
-    r0, r1, c0, c1 = box
     sub = _sub(m.grid, box)
     img = render_map(
-        m.explored[r0:r1, c0:c1], m.occupancy[r0:r1, c0:c1], sub,
-        category=m.category[r0:r1, c0:c1] if objects else None, class_names=m.class_names,
+        _window(m.explored, box, False), _window(m.occupancy, box, False), sub,
+        category=_window(m.category, box, -1) if objects else None, class_names=m.class_names,
         frontiers=_markers(sub, chosen), agent_pose=None if pose is None else (pose.x, pose.z, pose.yaw),
-        path=path, attention=None if attention is None else attention[r0:r1, c0:c1],
+        path=path, attention=None if attention is None else _window(attention, box, 0),
         known_objects=m.known_objects() if objects else (), crop=False, scale=scale, object_labels=labels,
     )
     if start is not None:

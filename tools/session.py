@@ -671,8 +671,15 @@ class AgentSession:
                 self.sighted_from[oid] = obs.pose
 
     def _fold(self, obs: Observation) -> None:
-        """Fold one frame into the map (:func:`~eif_agent.mapping.explore.fold_frame`), stamped with this step."""
+        """Fold one frame into the map (:func:`~eif_agent.mapping.explore.fold_frame`), stamped with this step.
+
+        The frame may grow the map's grid (a house longer than the first
+        extent): the cells held here (:attr:`swing_cells`) move with it.
+        """
+        grid = self.map.grid
         fold_frame(self.map, obs, self.extractor, self.attention, self.targets, step=self.steps)
+        if self.map.grid != grid:
+            self.swing_cells = {oid: self.map.cells_on_grid(c, grid) for oid, c in self.swing_cells.items()}
 
     def _confirm_openings(self, pose: Pose) -> None:
         """An open receptacle whose contents just came into view opens towards where the agent stands.
@@ -1037,6 +1044,7 @@ class AgentSession:
         extra = {"forceAction": True} if kind == "put" else {}
         held_before = self.held  # the step's own inventory sync clears it after a put
         occupied_before = self.map.occupancy.copy() if kind == "open" else None
+        grid_before = self.map.grid
         obs = self.step(action, objectId=obj.object_id, **extra)
         # Found open (the house started so, or the map missed it): the environment's word is the
         # news the agent wanted. Record it as open and look inside, as after opening it.
@@ -1061,6 +1069,7 @@ class AgentSession:
             if look_inside and _is_receptacle(self.catalog, obj.object_type):
                 self.look_inside(obj)
             if occupied_before is not None and not already_open:
+                occupied_before = self.map.layer_on_grid(occupied_before, grid_before)  # the look may grow the map
                 self.swing_cells[obj.object_id] = self._swing_cells(obj, occupied_before)
                 self.in_the_way(recheck=[obj.object_id])
             result.seen_inside = [o.handle for o in self.map.known_objects() if o.receptacle_id == obj.object_id]

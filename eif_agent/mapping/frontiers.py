@@ -391,6 +391,8 @@ class FrontierTracker:
 
     def assign(self, frontiers: Sequence[Frontier], grid: MapGrid) -> list[Frontier]:
         """Give already-extracted frontiers stable ids (order and labels are kept)."""
+        if self._grid is not None and self._grid != grid:
+            self._follow(grid)
         same_grid = self._grid == grid
         prev = self.frontiers if same_grid else []
         retired = self.retired if same_grid else []
@@ -413,6 +415,24 @@ class FrontierTracker:
         self.frontiers = out
         self._grid = grid
         return out
+
+    def _follow(self, grid: MapGrid) -> None:
+        """Shift the remembered frontiers' cells onto ``grid`` when it is the old one grown
+        (:meth:`MapGrid.offset_of`); another grid leaves them behind (ids start afresh there)."""
+        off = grid.offset_of(self._grid) if self._grid is not None else None
+        if off is None:
+            return
+        dr, dc = off
+        shift = np.array([dr, dc], dtype=np.int64)
+
+        def moved(f: Frontier) -> Frontier:
+            r, c = f.centroid_cell
+            return dataclasses.replace(f, cells=_frozen(np.asarray(f.cells, np.int64).reshape(-1, 2) + shift),
+                                       centroid_cell=(int(r) + dr, int(c) + dc))
+
+        self.frontiers = [moved(f) for f in self.frontiers]
+        self.retired = [moved(f) for f in self.retired]
+        self._grid = grid
 
     def _match(self, frontiers: Sequence[Frontier], olds: Sequence[Frontier], grid: MapGrid,
                taken: dict[int, int]) -> dict[int, int]:

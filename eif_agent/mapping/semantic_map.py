@@ -46,6 +46,13 @@ The authors' MAX_POOL includes those zero vectors, which clips negative feature
 components of every cell an object shares with the floor — an artefact of where
 the cell boundary falls, not information.
 
+Why the grid grows: it starts ``extent_m`` wide around the start pose, which
+a house need not fit (short_dev 86 is 26 m long, and the agent starts 5 m from
+one end: the room with the bowl lay past the map's edge, so no frontier ever
+led there). A frame with points past the edge grows the grid by whole cells
+on that side, :data:`GROW_MARGIN_M` beyond the points; every layer is copied
+to the same cells of the new grid (see :meth:`SemanticMap.grow_to`).
+
 The map reads only what an agent may: ``depth``, ``instance``, ``segments``,
 ``pose`` and ``intrinsics`` of the observation — never ``objects``.
 """
@@ -70,6 +77,10 @@ from eif_agent.mapping.objects import (
     instance_extents,
 )
 from eif_agent.mapping.projection import PointCloud, bin_xz, project_cloud
+
+#: How far past a frame's outermost point (metres) a growing grid reaches: each growth costs a copy
+#: of every layer, so it buys room for the next few metres of walking.
+GROW_MARGIN_M = 4.0
 
 _UNIQUE_FALLBACK_BINS = 4_000_000  # above this many (cell, instance) bins, sort instead of bincount
 
@@ -351,6 +362,7 @@ class SemanticMap:
             far = cloud.take(d >= cfg.max_depth_m) if segments else None
             cloud = cloud.take(d <= cfg.max_depth_m)
         held = next((i for i, oid in segments.items() if oid == self._held), None) if self._held is not None else None
+        self._cover(cloud, far)
         cells, inside = bin_xz(self.grid, cloud.x, cloud.z)
         if cells.size < inside.size:
             cloud = cloud.take(inside)
@@ -557,6 +569,74 @@ class SemanticMap:
         self.n_feature_rows = need
         return rows
 
+    # ------------------------------------------------------ growth
+    def _cover(self, *clouds: PointCloud | None) -> None:
+        """Grow the grid when a point of these clouds falls past its edge (object points too: an
+        object recorded off the grid could not be walked to)."""
+        xs = [c.x for c in clouds if c is not None and len(c)]
+        if not xs:
+            return
+        zs = [c.z for c in clouds if c is not None and len(c)]
+        x_min, x_max = min(float(x.min()) for x in xs), max(float(x.max()) for x in xs)
+        z_min, z_max = min(float(z.min()) for z in zs), max(float(z.max()) for z in zs)
+        grid = self.grid.covering(x_min, x_max, z_min, z_max, GROW_MARGIN_M)
+        if grid is not self.grid:
+            self.grow_to(grid)
+
+    def grow_to(self, grid: MapGrid) -> None:
+        """Move every layer onto ``grid``, which must hold this map's grid cell for cell
+        (:meth:`MapGrid.offset_of`); the new cells are unseen.
+
+        The feature rows keep their order; only the flat cell index each row
+        belongs to changes. Callers holding cells of the old grid (a
+        :class:`~eif_agent.mapping.frontiers.FrontierTracker`) shift them with
+        the same offset.
+        """
+        off = grid.offset_of(self.grid)
+        if off is None:
+            raise InvalidArgumentError(f"grid {grid} does not line up with the map's grid {self.grid}")
+        dr, dc = off
+        old = self.grid
+        if dr < 0 or dc < 0 or dr + old.rows > grid.rows or dc + old.cols > grid.cols:
+            raise InvalidArgumentError(f"grid {grid} does not hold the map's grid {old}")
+
+        def moved(a: np.ndarray, fill: Any) -> np.ndarray:
+            return _placed(a, grid, dr, dc, fill)
+
+        self.occupancy = moved(self.occupancy, False)
+        self.occupancy_score = moved(self.occupancy_score, 0)
+        self.explored = moved(self.explored, False)
+        self.floor_seen = moved(self.floor_seen, False)
+        self.category = moved(self.category, -1)
+        self.height = moved(self.height, 0.0)
+        self.feature_index = moved(self.feature_index, -1)
+        n = self.n_feature_rows
+        if n:
+            r, c = np.divmod(self._row_cells[:n], old.cols)
+            self._row_cells[:n] = (r + dr) * grid.cols + (c + dc)
+        self._scratch = np.full(grid.rows * grid.cols, -1, np.int32)
+        self.grid = grid
+
+    def layer_on_grid(self, layer: np.ndarray, old: MapGrid, fill: Any = False) -> np.ndarray:
+        """A layer of shape ``old.shape`` (a copy of occupancy taken before a step) placed on this
+        map's grid, which may have grown since; cells new to the grid get ``fill``."""
+        if old == self.grid:
+            return layer
+        off = self.grid.offset_of(old)
+        if off is None:
+            raise InvalidArgumentError(f"grid {old} does not line up with the map's grid {self.grid}")
+        return _placed(layer, self.grid, off[0], off[1], fill)
+
+    def cells_on_grid(self, cells: np.ndarray, old: MapGrid) -> np.ndarray:
+        """Flat cell indices of ``old`` as flat indices of this map's grid (see :meth:`layer_on_grid`)."""
+        if old == self.grid:
+            return cells
+        off = self.grid.offset_of(old)
+        if off is None:
+            raise InvalidArgumentError(f"grid {old} does not line up with the map's grid {self.grid}")
+        r, c = np.divmod(np.asarray(cells, np.int64), old.cols)
+        return (r + off[0]) * self.grid.cols + (c + off[1])
+
     # ------------------------------------------------------ checkpoints
     def _update_height(self, uniq: np.ndarray, local: np.ndarray, y: np.ndarray, cleared: np.ndarray) -> None:
         """Per touched cell, the highest point seen (kept as a running max; cleared with the obstacle).
@@ -617,6 +697,13 @@ class SemanticMap:
         m.agent_path = [(float(x), float(z)) for x, z in state["agent_path"]]
         m.objects = ObjectMemory.from_dict(state["objects"])
         return m
+
+
+def _placed(a: np.ndarray, grid: MapGrid, dr: int, dc: int, fill: Any) -> np.ndarray:
+    """``a`` copied into a ``grid``-shaped array at row/col offset (dr, dc), the rest ``fill``."""
+    out = np.full(grid.shape, fill, a.dtype)
+    out[dr:dr + a.shape[0], dc:dc + a.shape[1]] = a
+    return out
 
 
 def _pool(

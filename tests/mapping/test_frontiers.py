@@ -390,6 +390,31 @@ def test_tracker_other_grid_starts_afresh() -> None:
     assert c.id not in (a.id, b.id)
 
 
+def test_tracker_follows_a_grid_that_grew() -> None:
+    """The map grows its grid by whole cells (SemanticMap.grow_to): the frontier there is the same
+    one, and one retired before the growth comes back with its id."""
+    t = FrontierTracker(min_cells=0)
+    p = room(0.05, gap_m=0.9)
+    (a,) = t.update(p.explored, p.occupancy, p.grid)
+    p.wall(1.9, 2.5, 2.0, 2.9)  # unchanged: the walls already stand; a second gap opens and closes
+    p.clear(1.9, 2.5, 2.0, 2.9)
+    fs = t.update(p.explored, p.occupancy, p.grid)
+    (side,) = [f for f in fs if f.id != a.id]
+    p.wall(1.9, 2.5, 2.0, 2.9)
+    t.update(p.explored, p.occupancy, p.grid)
+    assert [f.id for f in t.retired] == [side.id]
+    q = Plan(0.05, size_m=16.0, x0=-2.0, z0=-3.0)  # the same room on a grid grown left and down
+    dr, dc = q.grid.offset_of(p.grid)
+    assert (dr, dc) == (60, 40)
+    q.explored[dr:dr + p.grid.rows, dc:dc + p.grid.cols] = p.explored
+    q.occupancy[dr:dr + p.grid.rows, dc:dc + p.grid.cols] = p.occupancy
+    (b,) = t.update(q.explored, q.occupancy, q.grid)
+    assert b.id == a.id and np.allclose(b.centroid_xz, a.centroid_xz)
+    assert (t.frontiers[0].cells.min(axis=0) - a.cells.min(axis=0)).tolist() == [dr, dc]
+    q.clear(1.9, 2.5, 2.0, 2.9)
+    assert {f.id for f in t.update(q.explored, q.occupancy, q.grid)} == {a.id, side.id}
+
+
 # ------------------------------------------------------------------ tokens
 D = 4
 

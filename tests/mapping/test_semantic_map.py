@@ -462,3 +462,77 @@ def test_objects_register_beyond_the_occupancy_depth_range() -> None:
     rows, cols = cells_of(m.grid, far_box[0])
     assert not m.occupancy[rows, cols].any() and not m.explored[rows, cols].any()
     assert not mapped(object_max_depth_m=5.0).known_objects()  # the old behaviour: nothing past 5 m
+
+
+# ------------------------------------------------------------------ growth
+def test_grid_covering_grows_only_the_sides_it_must() -> None:
+    g = MapGrid.around(0.0, 0.0, 8.0, 0.05)  # x, z in [-4, 4)
+    assert g.covering(-3.0, 3.0, -3.0, 3.0, 2.0) is g
+    big = g.covering(-3.0, 3.0, -3.0, 5.0, 2.0)  # past the top edge only
+    assert (big.x0, big.z0, big.cols) == (g.x0, g.z0, g.cols)
+    assert math.isclose(big.z0 + big.rows * big.resolution, 7.0, abs_tol=0.05)
+    assert big.offset_of(g) == (0, 0)
+    left = g.covering(-6.0, 3.0, -3.0, 3.0, 1.0)
+    assert left.offset_of(g) == (0, 60) and left.cols == g.cols + 60 and left.rows == g.rows
+    assert MapGrid(0.01, 0.0, 10, 10, 0.05).offset_of(g) is None  # off by a fraction of a cell
+    assert MapGrid(0.0, 0.0, 10, 10, 0.1).offset_of(g) is None
+
+
+def test_a_frame_past_the_edge_grows_the_map_and_keeps_what_it_knew() -> None:
+    """short_dev 86: the house ran 5 m past the 32 m grid round the start, and the room there
+    (with the bowl) never reached the map. A frame with points past the edge grows the grid."""
+    # faces off the cell borders: a point on a border may bin either way in float32 on two origins
+    box_a, box_b = ((-0.23, 0.0, 1.83, 0.27, 0.6, 2.23), 1), ((1.32, 0.0, 1.82, 1.72, 0.9, 2.22), 2)
+    obs = synthetic_obs([box_a, box_b], Pose(0.0, 0.0, 0.0, 30.0), size=96)
+    feats = features_for(obs, 4, np.random.default_rng(0))
+    config = MapConfig(extent_m=24.0)
+    whole = SemanticMap(MapGrid.around(0.0, 0.0, 24.0, config.resolution), config, 4)  # holds the frame
+    whole.update(obs, feats, 1.0)
+    # the same frame into a map whose grid stops 1.9 m ahead of the agent: the boxes lie past it
+    first = MapGrid(-4.0, -4.0, 118, 160, 0.05)
+    m = SemanticMap(first, config, 4)
+    assert not first.inside(*first.to_cell(0.0, 2.0))
+    m.update(obs, feats, 1.0)
+    assert m.grid.inside(*m.grid.to_cell(box_b[0][3], box_b[0][5]))
+    assert m.grid.rows > first.rows and m.grid.offset_of(first) is not None
+    dr, dc = whole.grid.offset_of(m.grid)  # m's cells sit inside whole's
+    window = (slice(dr, dr + m.grid.rows), slice(dc, dc + m.grid.cols))
+    for name in ("occupancy", "explored", "floor_seen", "category", "height"):
+        np.testing.assert_array_equal(getattr(m, name), getattr(whole, name)[window], err_msg=name)
+    assert whole.explored.sum() == m.explored.sum()  # nothing the frame showed was left off
+    r, c = m.feature_cells()
+    wr, wc = whole.feature_cells()
+    np.testing.assert_array_equal(np.stack([r + dr, c + dc]), np.stack([wr, wc]))
+    np.testing.assert_array_equal(m.feature_rows(), whole.feature_rows())
+    assert [o.object_id for o in m.known_objects()] == [o.object_id for o in whole.known_objects()]
+
+
+def test_grow_to_moves_layers_feature_rows_and_held_cells() -> None:
+    config = MapConfig(extent_m=24.0)
+    m = SemanticMap(MapGrid.around(0.0, 0.0, 24.0, config.resolution), config, 4)
+    obs = synthetic_obs([BOX_A, BOX_B], Pose(0.0, 0.0, 0.0, 30.0))
+    m.update(obs, features_for(obs, 4, np.random.default_rng(1)), 1.0)
+    old = m.grid
+    before = {n: getattr(m, n).copy() for n in ("occupancy", "explored", "category", "height", "feature_index")}
+    rows_before = m.feature_rows()
+    cells = np.flatnonzero(m.occupancy)
+    occupied = m.occupancy.copy()
+    m.grow_to(old.covering(-15.0, 3.0, -14.0, 3.0, 0.0))  # grows left and down: every old cell shifts
+    dr, dc = m.grid.offset_of(old)
+    assert dr > 0 and dc > 0
+    window = (slice(dr, dr + old.rows), slice(dc, dc + old.cols))
+    for name, a in before.items():
+        if name != "feature_index":
+            np.testing.assert_array_equal(getattr(m, name)[window], a, err_msg=name)
+    np.testing.assert_array_equal(m.feature_index[window] >= 0, before["feature_index"] >= 0)
+    np.testing.assert_array_equal(m.feature_rows(), rows_before)
+    fr, fc = m.feature_cells()
+    assert (m.feature_index[fr, fc] == np.arange(fr.size)).all()
+    np.testing.assert_array_equal(m.cells_on_grid(cells, old), np.flatnonzero(m.occupancy))
+    np.testing.assert_array_equal(m.layer_on_grid(occupied, old), m.occupancy)
+    back = SemanticMap.from_state_dict(m.state_dict())
+    np.testing.assert_array_equal(back.feature_index, m.feature_index)
+    with pytest.raises(InvalidArgumentError):
+        m.grow_to(MapGrid(0.01, 0.0, 10, 10, 0.05))
+    with pytest.raises(InvalidArgumentError):
+        m.grow_to(old)  # smaller than the map's grid now

@@ -584,6 +584,49 @@ def test_closing_gives_back_the_cells_the_open_door_filled() -> None:
     assert not s.map.occupancy.flat[swung].any() and (s.map.occupancy_score.flat[swung] <= 0).all()
 
 
+def test_the_cells_an_open_door_filled_follow_a_map_that_grows(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A frame between the open and the close grows the map's grid left and down (every cell index
+    shifts): the close still gives back the door's cells, at the same places in the house."""
+    import eif_agent.tools.session as session_module
+
+    from .conftest import FRIDGE_SEED
+
+    s, _ = make_session(FRIDGE_SEED)
+    s.look_around()
+    fridge = s.map.find("Fridge")[0]
+    s.navigate_to_object(fridge.object_id)
+    s.interact("open", fridge.object_id)
+    g = s.map.grid
+    swung_xz = np.stack(g.to_world(*np.divmod(s.swing_cells[fridge.object_id], g.cols)), axis=1)
+    real = session_module.fold_frame
+
+    def growing(m, obs, *args, **kwargs):  # type: ignore[no-untyped-def]
+        if m.grid is g:
+            m.grow_to(g.covering(g.x0 - 1.0, g.x0 + 1.0, g.z0 - 2.0, g.z0 + 1.0, 0.0))
+        return real(m, obs, *args, **kwargs)
+
+    monkeypatch.setattr(session_module, "fold_frame", growing)
+    s.interact("close", fridge.object_id)
+    assert s.map.grid != g and s.map.grid.offset_of(g) == (40, 20)
+    rows, cols = s.map.grid.to_cell(swung_xz[:, 0], swung_xz[:, 1])
+    assert not s.map.occupancy[rows, cols].any() and (s.map.occupancy_score[rows, cols] <= 0).all()
+
+
+def test_a_session_whose_first_grid_is_small_grows_it_and_walks_past_the_first_edge() -> None:
+    """A 4 m first grid (2 m round the start): what the look round shows past it is mapped, and
+    the walk to an object seen 3 m off arrives (on a fixed grid it lay off the map)."""
+    from eif_agent.mapping.config import MapConfig
+
+    s, _ = make_session(config=MapConfig(extent_m=4.0))
+    s.look_around()
+    assert s.map.grid.rows * s.map.grid.resolution > 8.0 and s.map.grid.cols * s.map.grid.resolution > 8.0
+    x, z = s.pose.x, s.pose.z
+    far = [o for o in s.map.known_objects() if o.object_type != "Floor" and max(abs(o.x - x), abs(o.z - z)) > 2.5]
+    assert far
+    res = s.navigate_to_object(far[0].handle)
+    assert res.ok, res.reason
+
+
 def test_an_open_door_across_the_only_way_is_in_the_way_and_one_beside_it_is_not() -> None:
     """The check behind closing a searched receptacle: does freeing its swing reach seen floor beyond it?"""
     s, _ = make_session()
