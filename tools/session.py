@@ -984,7 +984,7 @@ class AgentSession:
             else:
                 target, unknown = found
             ok, why = self._walk([(target.x, target.z)], final_yaw=target.yaw, final_horizon=target.horizon,
-                                 unknown=unknown)
+                                 unknown=unknown, detour=True)
             if ok and obj.object_id in self.in_view():
                 return self._nav_result(start, True, "arrived", handle, obj.object_id)
             if ok:

@@ -12,6 +12,7 @@ import pytest
 from eif_agent.envs.base import Pose
 from eif_agent.mapping.objects import KnownObject
 from eif_agent.tools.session import (
+    POSE_ATTEMPTS,
     AgentSession,
     JsonlTrace,
     SessionError,
@@ -115,6 +116,29 @@ def test_a_frontier_walk_stops_when_the_way_grows_past_the_detour_allowance(monk
     t.look_around()
     g = next(g for g in t.frontiers() if g.id == f.id)
     assert g.distance_m == planned and t.navigate_to_frontier(g.id).ok
+
+
+def test_a_walk_to_an_object_stops_when_the_way_grows_past_the_detour_allowance(monkeypatch) -> None:
+    """hard_dev 9: the first pose for a pen lay past unseen floor, and the walk there toured the
+    house for its 300 steps while a pose the agent had seen the pen from was 13 steps away. An
+    object walk is detour-checked too: cut short, the next attempt searches again on the new map."""
+    import eif_agent.mapping.navigation as nav_mod
+
+    s, _ = make_session(0)
+    s.look_around()
+    x, z = s.pose.x, s.pose.z
+    far = max((o for o in s.map.known_objects() if o.object_type != "Floor"),
+              key=lambda o: abs(o.x - x) + abs(o.z - z))
+    monkeypatch.setattr(nav_mod, "DETOUR_FACTOR", 0.0)
+    monkeypatch.setattr(nav_mod, "DETOUR_SLACK_M", 0.1)
+    with pytest.raises(SessionError) as e:
+        s.navigate_to_object(far.handle)
+    assert e.value.kind == "unreachable" and "way round grew" in str(e.value)
+    assert 0 < e.value.details["steps"] <= POSE_ATTEMPTS * nav_mod.REPLAN_EVERY  # each attempt cut early
+    monkeypatch.undo()
+    t, _ = make_session(0)
+    t.look_around()
+    assert t.navigate_to_object(far.handle).ok  # with the default allowance it arrives
 
 
 def test_a_frontier_walked_to_twice_is_dropped_even_under_a_fresh_id() -> None:
