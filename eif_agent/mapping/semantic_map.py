@@ -121,6 +121,9 @@ class SemanticMap:
 
     Public state (read by frontiers, navigation and rendering; treat as read-only):
 
+    - ``grid`` :class:`MapGrid`: may be replaced by a larger one during :meth:`update`
+      (:meth:`grow_to`), so read it afresh rather than keeping it across updates.
+
     - ``occupancy`` bool (rows, cols): obstacle cells (score > 0, see module doc).
     - ``occupancy_score`` int8 (rows, cols): the clamped hit/miss evidence.
     - ``explored`` bool: any point ever fell in the cell.
