@@ -229,6 +229,43 @@ def test_a_run_without_features_says_so_instead_of_failing(tmp_path: Path) -> No
     _valid_image(draw_attention_png(r, tmp_path / "attention.png"))
 
 
+def test_a_run_whose_map_grew_replays_cell_for_cell_and_its_gif_keeps_one_size(tmp_path: Path) -> None:
+    """A 4 m first grid grows on the first look round (SemanticMap.grow_to): the replay grows it
+    the same way, and the GIF's window stays on the house, so every frame has one size."""
+    from eif_agent.mapping.config import MapConfig
+
+    env = HouseEnv(SIZE, SIZE)
+    house = generate_house(SEED)
+    path = tmp_path / "grown.jsonl"
+    with JsonlTrace(path, mode="w") as trace:
+        s = AgentSession.start(env, env.reset(house), extractor=HashingTextFeatures(), trace=trace,
+                               scene=house.to_dict(), config=MapConfig(extent_m=4.0))
+        first = s.map.grid
+        s.look_around()
+        s.navigate_to_frontier(s.frontiers()[0].id)
+    assert s.map.grid != first and s.map.grid.offset_of(first) is not None
+    r = replay_trace(path)
+    assert r.matched and r.session.map.grid == s.map.grid
+    np.testing.assert_array_equal(r.session.map.explored, s.map.explored)
+    np.testing.assert_array_equal(r.session.map.occupancy, s.map.occupancy)
+    files = show_trace(path, tmp_path / "show", every=5)
+    gif = Image.open(next(f for f in files if f.suffix == ".gif"))
+    sizes = set()
+    for i in range(gif.n_frames):
+        gif.seek(i)
+        sizes.add(gif.convert("RGB").size)
+    assert gif.n_frames > 2 and len(sizes) == 1
+    # the window is the house's, whichever grid it is read on: on the 4 m first grid it runs past
+    # the grid's edges (and is padded as unseen), and on the grown one it is the same size
+    from eif_agent.eval.show import _house_box
+
+    x0, z0, x1, z1 = house.bounds
+    box, _ = _house_box(first, house)
+    grown, _ = _house_box(s.map.grid, house)
+    assert (box[1] - box[0]) * first.resolution >= z1 - z0 and (box[3] - box[2]) * first.resolution >= x1 - x0
+    assert (box[1] - box[0], box[3] - box[2]) == (grown[1] - grown[0], grown[3] - grown[2])
+
+
 # ----------------------------------------------------------------------------- bad input
 def test_a_file_that_is_not_a_trace_is_a_clear_error_naming_the_line(run: Run, tmp_path: Path) -> None:
     bad = _copy(run, tmp_path, lambda lines: [lines[0], "this is not json\n", *lines[1:5]])
