@@ -27,7 +27,8 @@ class MapConfig:
     """Cell side in metres; 5 cm as the authors' map (paper-code-spec §3.1)."""
 
     extent_m: float = 32.0
-    """Side of the square map centred on the start: a 16 m house from any start inside it, with margin."""
+    """Side of the first, square grid centred on the start: a 16 m house from any start inside it, with
+    margin. A frame that reaches past it grows the grid (``SemanticMap.grow_to``), so it bounds nothing."""
 
     obstacle_min_m: float = 0.1
     """Points at or above this height (and below ``obstacle_max_m``) mark obstacles; below it they are floor.
