@@ -408,9 +408,7 @@ class _Replayer:
         self.replay.instruction = h.get("instruction")
         self.last_action: dict[str, Any] | None = None
         self.pending_end: list[ChosenFrontier] = []  # placed at the walk's end, once it ends
-        self.gif_box: tuple[int, int, int, int] | None = None
-        self.gif_grid: MapGrid | None = None
-        self.gif_scale = 2
+        self.gif_scale: int | None = None  # set by the first frame, then kept: every frame has one size
         self.plan_text = ""
 
     # ------------------------------------------------------------------ events
@@ -585,13 +583,10 @@ class _Replayer:
 
     def _gif_frame(self, obs: Observation, action: str) -> np.ndarray:
         s = self.session
-        if self.gif_box is None or self.gif_grid != s.map.grid:  # the map's grid may have grown
-            first = self.gif_box is None
-            self.gif_box, scale = _house_box(s.map.grid, self.replay.house)
-            if first:
-                self.gif_scale = scale  # then kept: every frame has one size
-            self.gif_grid = s.map.grid
-        panel = _map_panel(s.map, self.gif_box, self.gif_scale, [(p.x, p.z) for p in self.replay.poses],
+        box, scale = _house_box(s.map.grid, self.replay.house)  # on this frame's grid: the map may have grown
+        if self.gif_scale is None:
+            self.gif_scale = scale
+        panel = _map_panel(s.map, box, self.gif_scale, [(p.x, p.z) for p in self.replay.poses],
                            s.pose, self.replay.chosen, labels=False)
         caption = f"step {s.steps}  {action}" + (f"  ·  {self.plan_text}" if self.plan_text else "")
         return _side_by_side(obs.rgb, panel, caption)

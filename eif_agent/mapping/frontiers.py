@@ -391,7 +391,7 @@ class FrontierTracker:
 
     def assign(self, frontiers: Sequence[Frontier], grid: MapGrid) -> list[Frontier]:
         """Give already-extracted frontiers stable ids (order and labels are kept)."""
-        if self._grid is not None and self._grid != grid:
+        if self._grid != grid:
             self._follow(grid)
         same_grid = self._grid == grid
         prev = self.frontiers if same_grid else []

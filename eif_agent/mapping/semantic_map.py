@@ -576,12 +576,11 @@ class SemanticMap:
     def _cover(self, *clouds: PointCloud | None) -> None:
         """Grow the grid when a point of these clouds falls past its edge (object points too: an
         object recorded off the grid could not be walked to)."""
-        xs = [c.x for c in clouds if c is not None and len(c)]
-        if not xs:
+        held = [c for c in clouds if c is not None and len(c)]
+        if not held:
             return
-        zs = [c.z for c in clouds if c is not None and len(c)]
-        x_min, x_max = min(float(x.min()) for x in xs), max(float(x.max()) for x in xs)
-        z_min, z_max = min(float(z.min()) for z in zs), max(float(z.max()) for z in zs)
+        x_min, x_max = min(float(c.x.min()) for c in held), max(float(c.x.max()) for c in held)
+        z_min, z_max = min(float(c.z.min()) for c in held), max(float(c.z.max()) for c in held)
         grid = self.grid.covering(x_min, x_max, z_min, z_max, GROW_MARGIN_M)
         if grid is not self.grid:
             self.grow_to(grid)
@@ -595,11 +594,8 @@ class SemanticMap:
         :class:`~eif_agent.mapping.frontiers.FrontierTracker`) shift them with
         the same offset.
         """
-        off = grid.offset_of(self.grid)
-        if off is None:
-            raise InvalidArgumentError(f"grid {grid} does not line up with the map's grid {self.grid}")
-        dr, dc = off
         old = self.grid
+        dr, dc = _offset(grid, old)
         if dr < 0 or dc < 0 or dr + old.rows > grid.rows or dc + old.cols > grid.cols:
             raise InvalidArgumentError(f"grid {grid} does not hold the map's grid {old}")
 
@@ -625,20 +621,15 @@ class SemanticMap:
         map's grid, which may have grown since; cells new to the grid get ``fill``."""
         if old == self.grid:
             return layer
-        off = self.grid.offset_of(old)
-        if off is None:
-            raise InvalidArgumentError(f"grid {old} does not line up with the map's grid {self.grid}")
-        return _placed(layer, self.grid, off[0], off[1], fill)
+        return _placed(layer, self.grid, *_offset(self.grid, old), fill)
 
     def cells_on_grid(self, cells: np.ndarray, old: MapGrid) -> np.ndarray:
         """Flat cell indices of ``old`` as flat indices of this map's grid (see :meth:`layer_on_grid`)."""
         if old == self.grid:
             return cells
-        off = self.grid.offset_of(old)
-        if off is None:
-            raise InvalidArgumentError(f"grid {old} does not line up with the map's grid {self.grid}")
+        dr, dc = _offset(self.grid, old)
         r, c = np.divmod(np.asarray(cells, np.int64), old.cols)
-        return (r + off[0]) * self.grid.cols + (c + off[1])
+        return (r + dr) * self.grid.cols + (c + dc)
 
     # ------------------------------------------------------ checkpoints
     def _update_height(self, uniq: np.ndarray, local: np.ndarray, y: np.ndarray, cleared: np.ndarray) -> None:
@@ -700,6 +691,14 @@ class SemanticMap:
         m.agent_path = [(float(x), float(z)) for x, z in state["agent_path"]]
         m.objects = ObjectMemory.from_dict(state["objects"])
         return m
+
+
+def _offset(new: MapGrid, old: MapGrid) -> tuple[int, int]:
+    """:meth:`MapGrid.offset_of`, or a clear error where the two grids' cells do not line up."""
+    off = new.offset_of(old)
+    if off is None:
+        raise InvalidArgumentError(f"the cells of grid {old} do not line up with those of grid {new}")
+    return off
 
 
 def _placed(a: np.ndarray, grid: MapGrid, dr: int, dc: int, fill: Any) -> np.ndarray:
