@@ -23,6 +23,7 @@ from eif_agent.envs.house.procedural import generate_house
 from eif_agent.errors import EifError, MissingDataError
 from eif_agent.eval.show import (
     TraceFormatError,
+    _house_box,
     add_show_parser,
     cmd_show,
     draw_attention_png,
@@ -32,6 +33,7 @@ from eif_agent.eval.show import (
 )
 from eif_agent.graphs.builder import AgentSpec, build_agent
 from eif_agent.graphs.context import AgentContext, Limits
+from eif_agent.mapping.config import MapConfig
 from eif_agent.mapping.semantic_map import SemanticMap
 from eif_agent.models.base import handle_class
 from eif_agent.models.offline_controller import OfflineController
@@ -232,8 +234,6 @@ def test_a_run_without_features_says_so_instead_of_failing(tmp_path: Path) -> No
 def test_a_run_whose_map_grew_replays_cell_for_cell_and_its_gif_keeps_one_size(tmp_path: Path) -> None:
     """A 4 m first grid grows on the first look round (SemanticMap.grow_to): the replay grows it
     the same way, and the GIF's window stays on the house, so every frame has one size."""
-    from eif_agent.mapping.config import MapConfig
-
     env = HouseEnv(SIZE, SIZE)
     house = generate_house(SEED)
     path = tmp_path / "grown.jsonl"
@@ -257,8 +257,6 @@ def test_a_run_whose_map_grew_replays_cell_for_cell_and_its_gif_keeps_one_size(t
     assert gif.n_frames > 2 and len(sizes) == 1
     # the window is the house's, whichever grid it is read on: on the 4 m first grid it runs past
     # the grid's edges (and is padded as unseen), and on the grown one it is the same size
-    from eif_agent.eval.show import _house_box
-
     x0, z0, x1, z1 = house.bounds
     box, _ = _house_box(first, house)
     grown, _ = _house_box(s.map.grid, house)
